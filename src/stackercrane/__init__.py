@@ -1,0 +1,49 @@
+"""stackercrane: multi-body dynamics of single-mast stacker cranes.
+
+Implements and extends Hajdu & Gáspár, "Multi-body modelling of single-mast
+stacker cranes": a mast of rigid elements joined by spiral-spring hinges on a
+travelling bottom frame, its modes, Rayleigh damping, linear models for control
+design and time simulation.  SI units throughout.
+
+Examples
+--------
+>>> from stackercrane import Crane
+>>> model = Crane().model(load_position=22.0)
+>>> modes = model.modes()
+>>> modes.frequencies_hz[0]
+np.float64(0.0)
+"""
+
+from .damping import RayleighDamping, RayleighFit, fit_rayleigh
+from .modal import Modes
+from .multibody import MultiBodyModel
+from .parameters import (
+    BottomFrame,
+    Crane,
+    DampingSpec,
+    HoistUnit,
+    LiftingCarriage,
+    MastSection,
+    Material,
+    TopGuideFrame,
+)
+from .validation import ParameterError
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BottomFrame",
+    "Crane",
+    "DampingSpec",
+    "HoistUnit",
+    "LiftingCarriage",
+    "MastSection",
+    "Material",
+    "Modes",
+    "MultiBodyModel",
+    "ParameterError",
+    "RayleighDamping",
+    "RayleighFit",
+    "TopGuideFrame",
+    "fit_rayleigh",
+]

@@ -1,0 +1,327 @@
+"""The multi-body model of the mast (section 2 of Hajdu & Gáspár).
+
+Layout
+------
+Section i of length l_i is divided into N_i pieces of length Δ_i = l_i / N_i.
+A frictionless hinge with a spiral spring S_e = E I_i / Δ_i sits at the centre
+of every piece; one more hinge, the bottom-frame spring S_b, joins the mast
+foot (z = 0) to the bottom frame.  Between consecutive hinges lies a rigid
+element; the element above the last hinge ends at the mast tip.  Each section
+therefore ends in half elements, and at a joint between two sections the two
+half elements form one rigid element whose masses add.  With ΣN_i mast hinges
+and the foot hinge there are ΣN_i + 1 rigid elements, and with the bottom-frame
+translation N_d = ΣN_i + 2 degrees of freedom.
+
+Nodes
+-----
+Each rigid element carries one lumped mass: its own beam mass plus any
+component mass (hoist unit, lifting carriage with payload, top guide frame)
+whose height lies within it.  The element's node -- where its mass is lumped
+and whose horizontal displacement is the generalised coordinate q_i -- is the
+element's **centre of mass**.  For a full element of one section that is its
+geometric centre (the piece boundary, as in the paper's Figure 2).  Placing the
+node at the centre of mass makes the lumped mass reproduce the element's mass
+and static moment exactly, so the resultant inertia force of the element under
+any translation or acceleration is exact, and the diagonal mass matrix M is
+exact for the element's translation; only the rotary inertia of the element
+about its centre of mass is left out, as in the paper (the ``rotary_inertia``
+option adds it).  The bottom frame (node 0, at z = 0) only translates.
+
+Coordinates
+-----------
+The paper's generalised coordinates q (equation 1) are the horizontal
+displacements of the lumped masses: q_1 the bottom frame, q_{e+1} the node of
+element e.  Internally the model also uses the equivalent *hinge coordinates*
+r = [q_1, δ_0, ..., δ_{n-1}] with δ_k the relative rotation of hinge k
+(δ_0 at the foot spring S_b).  Under small rotations a point at height z moves
+horizontally by
+
+    u(z) = q_1 + Σ_k δ_k · max(z - h_k, 0),
+
+so q = E r with a lower-triangular, invertible E, and the strain energy is
+½ Σ_k S_k δ_k² (diagonal in r).  The stiffness matrix of equation (3) is
+S = E^{-T} diag(0, S_k) E^{-1}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.linalg import solve_triangular
+
+from .parameters import Crane
+from .validation import check_heights
+
+if TYPE_CHECKING:
+    from .damping import RayleighDamping
+    from .modal import Modes
+
+__all__ = ["MultiBodyModel", "build_model"]
+
+
+@dataclass(frozen=True, eq=False)
+class MultiBodyModel:
+    """Multi-body model of a single-mast stacker crane at one lifted-load position.
+
+    Build it with :meth:`stackercrane.Crane.model`.  All arrays are float64 in SI
+    units; index 0 of the generalised coordinates is the bottom frame (q_1 of
+    the paper, where the tractive force acts).
+
+    Attributes
+    ----------
+    crane : Crane
+        The crane description the model was built from.
+    load_position : float
+        Lifted-load position h_h in m.
+    hinge_heights : ndarray, shape (n,)
+        Heights of the hinges in m; ``hinge_heights[0] == 0`` is the foot spring S_b.
+    hinge_stiffness : ndarray, shape (n,)
+        Spiral spring stiffness of each hinge in N*m/rad.
+    element_bounds : ndarray, shape (n, 2)
+        Lower and upper end of every rigid element in m (n = ΣN_i + 1 elements).
+    node_heights : ndarray, shape (N_d,)
+        Height of each node in m (0 for the bottom frame).
+    node_masses : ndarray, shape (N_d,)
+        Lumped mass at each node in kg (the diagonal of M without rotary inertia).
+    element_rotary_inertia : ndarray, shape (n,)
+        Rotary inertia of each rigid element about its node in kg*m^2 (zeros
+        unless the model was built with rotary inertia).
+    """
+
+    crane: Crane
+    load_position: float
+    hinge_heights: np.ndarray
+    hinge_stiffness: np.ndarray
+    element_bounds: np.ndarray
+    node_heights: np.ndarray
+    node_masses: np.ndarray
+    element_rotary_inertia: np.ndarray
+
+    # ------------------------------------------------------------ basic sizes
+    @property
+    def dof(self) -> int:
+        """Number of degrees of freedom N_d = ΣN_i + 2."""
+        return self.node_masses.size
+
+    @property
+    def height(self) -> float:
+        """Mast height in m."""
+        return float(self.element_bounds[-1, 1])
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass of the crane in kg."""
+        return float(np.sum(self.node_masses))
+
+    @property
+    def rotary_inertia(self) -> bool:
+        """True if the rotary inertia of the rigid elements is included."""
+        return bool(np.any(self.element_rotary_inertia > 0.0))
+
+    # ------------------------------------------------------------ kinematics
+    def hinge_influence(self, heights: np.ndarray) -> np.ndarray:
+        """Horizontal displacement at ``heights`` per unit rotation of each hinge.
+
+        Parameters
+        ----------
+        heights : array_like, shape (k,)
+            Heights in m (not validated here).
+
+        Returns
+        -------
+        ndarray, shape (k, n)
+            ``max(z - h_j, 0)`` in m/rad.
+        """
+        z = np.asarray(heights, dtype=np.float64)[:, None]
+        return np.maximum(z - self.hinge_heights[None, :], 0.0)
+
+    @cached_property
+    def kinematic_matrix(self) -> np.ndarray:
+        """E with q = E r, r = [q_1, δ_0, ..., δ_{n-1}] (lower triangular), shape (N_d, N_d)."""
+        E = np.empty((self.dof, self.dof))
+        E[:, 0] = 1.0
+        E[:, 1:] = self.hinge_influence(self.node_heights)
+        E[0, 1:] = 0.0
+        return E
+
+    @cached_property
+    def _inverse_kinematic_matrix(self) -> np.ndarray:
+        return solve_triangular(self.kinematic_matrix, np.eye(self.dof), lower=True)
+
+    def displacement_operator(self, heights: object) -> np.ndarray:
+        """Matrix mapping q to the horizontal displacement of the mast at ``heights``.
+
+        The displacement is read along the rigid elements, so any height on the
+        mast works, not only nodes.
+
+        Parameters
+        ----------
+        heights : float or array_like
+            Heights in m within ``[0, height]``.
+
+        Returns
+        -------
+        ndarray, shape (k, N_d)
+            Dimensionless: metres of displacement per metre of q.
+        """
+        z = check_heights("heights", heights, self.height)
+        rows = np.empty((z.size, self.dof))
+        rows[:, 0] = 1.0
+        rows[:, 1:] = self.hinge_influence(z)
+        return rows @ self._inverse_kinematic_matrix
+
+    def inclination_operator(self, heights: object) -> np.ndarray:
+        """Matrix mapping q to the mast inclination at ``heights``.
+
+        The inclination (section 4 of the paper) is the horizontal displacement
+        at the height minus that of the mast foot, in m.
+
+        Returns
+        -------
+        ndarray, shape (k, N_d)
+        """
+        z = check_heights("heights", heights, self.height)
+        return self.hinge_influence(z) @ self._inverse_kinematic_matrix[1:, :]
+
+    # ------------------------------------------------------------ matrices
+    @cached_property
+    def mass_matrix(self) -> np.ndarray:
+        """Mass matrix M in kg, shape (N_d, N_d); diagonal unless rotary inertia is on."""
+        M = np.diag(self.node_masses)
+        if self.rotary_inertia:
+            # element rotation θ_e = Σ_{k<=e} δ_k; δ = X[1:] q
+            rot = np.cumsum(self._inverse_kinematic_matrix[1:, :], axis=0)
+            M += rot.T @ (self.element_rotary_inertia[:, None] * rot)
+            M = 0.5 * (M + M.T)
+        return M
+
+    @cached_property
+    def stiffness_matrix(self) -> np.ndarray:
+        """Stiffness matrix S in N/m, shape (N_d, N_d), symmetric positive semidefinite.
+
+        S = E^{-T} diag(0, S_k) E^{-1}; it has exactly one zero eigenvalue (free
+        travel).  The modal analysis does not use this matrix (it is poorly
+        conditioned for fine models); it is provided for users and checks.
+        """
+        G = np.sqrt(self.hinge_stiffness)[:, None] * self._inverse_kinematic_matrix[1:, :]
+        S = G.T @ G
+        return 0.5 * (S + S.T)
+
+    def force_vector(self, height: float | None = None, force: float = 1.0) -> np.ndarray:
+        """Generalised force F (N) of a horizontal force acting on the crane.
+
+        Parameters
+        ----------
+        height : float, optional
+            Height in m where the force acts on the mast; ``None`` (default) is
+            the tractive force on the bottom frame, q_1.
+        force : float
+            Magnitude in N.
+
+        Returns
+        -------
+        ndarray, shape (N_d,)
+        """
+        if height is None:
+            F = np.zeros(self.dof)
+            F[0] = force
+            return F
+        return force * self.displacement_operator([height])[0]
+
+    # ------------------------------------------------------------ analyses
+    def modes(self, count: int | None = None, damping: RayleighDamping | None = None) -> Modes:
+        """Modal analysis (section 3): natural frequencies and mass-normalised modes.
+
+        Parameters
+        ----------
+        count : int, optional
+            Number of modes to keep, rigid mode included (default all N_d).
+        damping : RayleighDamping, optional
+            Damping to attach; default the crane's own specification.
+        """
+        from .modal import compute_modes
+
+        return compute_modes(self, count=count, damping=damping)
+
+    def damping(self) -> RayleighDamping:
+        """The crane's Rayleigh damping (section 4), from its specification."""
+        from .damping import rayleigh_from_spec
+
+        return rayleigh_from_spec(self.crane.damping)
+
+    def damping_matrix(self, damping: RayleighDamping | None = None) -> np.ndarray:
+        """Damping matrix D in N*s/m (equation 18), shape (N_d, N_d)."""
+        damping = self.damping() if damping is None else damping
+        return damping.matrix(self.mass_matrix, self.stiffness_matrix)
+
+
+# ----------------------------------------------------------------- building
+def _hinges(crane: Crane) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hinge heights (m), stiffnesses (N*m/rad) and section boundaries (m)."""
+    E = crane.material.youngs_modulus
+    bounds = np.concatenate(([0.0], np.cumsum([s.length for s in crane.sections])))
+    heights = [np.zeros(1)]
+    stiff = [np.array([crane.bottom_frame.spring_stiffness])]
+    for i, sec in enumerate(crane.sections):
+        delta = sec.length / sec.elements
+        heights.append(bounds[i] + (np.arange(sec.elements) + 0.5) * delta)
+        stiff.append(np.full(sec.elements, E * sec.second_moment / delta))
+    return np.concatenate(heights), np.concatenate(stiff), bounds
+
+
+def build_model(crane: Crane) -> MultiBodyModel:
+    """Build the multi-body model of ``crane`` at its lifted-load position.
+
+    Cost is O(N_d); it is cheap enough to rebuild for every load position.
+    """
+    hinge_h, hinge_s, bounds = _hinges(crane)
+    height = float(bounds[-1])
+    lower = hinge_h
+    upper = np.append(hinge_h[1:], height)
+    n = lower.size
+
+    # Split every element at section boundaries: each sub-interval has one ρA.
+    cuts = np.union1d(np.append(lower, height), bounds)
+    a, b = cuts[:-1], cuts[1:]
+    keep = b > a
+    a, b = a[keep], b[keep]
+    mid = 0.5 * (a + b)
+    sec_idx = np.clip(np.searchsorted(bounds, mid, side="right") - 1, 0, len(crane.sections) - 1)
+    rho = crane.material.density
+    area = np.array([s.area for s in crane.sections])[sec_idx]
+    inertia_i = np.array([s.second_moment for s in crane.sections])[sec_idx]
+    elem = np.searchsorted(lower, mid, side="right") - 1
+
+    seg_mass = rho * area * (b - a)
+    m = np.bincount(elem, seg_mass, minlength=n)
+    s1 = np.bincount(elem, seg_mass * mid, minlength=n)  # static moment about z = 0
+    # second moment about z = 0 of the segment, plus the sections' own ρI
+    seg_j0 = rho * area * (b**3 - a**3) / 3.0 + rho * inertia_i * (b - a)
+    j0 = np.bincount(elem, seg_j0, minlength=n)
+
+    lc = crane.lifting_carriage
+    points_z = np.array([crane.hoist_unit.height, lc.position, height])
+    points_m = np.array([crane.hoist_unit.mass, lc.total_mass, crane.top_guide_frame.mass])
+    pe = np.clip(np.searchsorted(lower, points_z, side="right") - 1, 0, n - 1)
+    m += np.bincount(pe, points_m, minlength=n)
+    s1 += np.bincount(pe, points_m * points_z, minlength=n)
+    j0 += np.bincount(pe, points_m * points_z**2, minlength=n)
+
+    centre = s1 / m
+    rotary = np.maximum(j0 - m * centre**2, 0.0) if crane.rotary_inertia else np.zeros(n)
+
+    node_heights = np.concatenate(([0.0], centre))
+    node_masses = np.concatenate(([crane.bottom_frame.mass], m))
+    return MultiBodyModel(
+        crane=crane,
+        load_position=lc.position,
+        hinge_heights=hinge_h,
+        hinge_stiffness=hinge_s,
+        element_bounds=np.column_stack((lower, upper)),
+        node_heights=node_heights,
+        node_masses=node_masses,
+        element_rotary_inertia=rotary,
+    )
