@@ -142,9 +142,7 @@ class RayleighFit:
         return bool(np.max(np.abs(self.residuals)) <= 1e-9 * scale)
 
 
-def fit_rayleigh(
-    frequencies_hz: object, ratios: object, rigid_body: bool = False
-) -> RayleighFit:
+def fit_rayleigh(frequencies_hz: object, ratios: object, rigid_body: bool = False) -> RayleighFit:
     """Fit (a, b) of equation (22) to damping ratios measured at natural frequencies.
 
     With two distinct frequencies the fit is exact; with more it is the

@@ -58,8 +58,8 @@ __all__ = [
     "DampingSpec",
     "HoistUnit",
     "LiftingCarriage",
-    "Material",
     "MastSection",
+    "Material",
     "TopGuideFrame",
 ]
 
@@ -209,7 +209,9 @@ class LiftingCarriage:
         object.__setattr__(self, "position_range", (lo, hi))
         pos = check_real("position", self.position)
         if not lo <= pos <= hi:
-            raise ParameterError("position", f"must lie within position_range [{lo:g}, {hi:g}] m", pos)
+            raise ParameterError(
+                "position", f"must lie within position_range [{lo:g}, {hi:g}] m", pos
+            )
         object.__setattr__(self, "position", pos)
 
     @property
@@ -342,7 +344,8 @@ class Crane:
         height = self.height
         if self.hoist_unit.height > height:
             raise ParameterError(
-                "hoist_unit.height", f"must lie on the mast, within [0, {height:g}] m",
+                "hoist_unit.height",
+                f"must lie on the mast, within [0, {height:g}] m",
                 self.hoist_unit.height,
             )
         lo, hi = self.lifting_carriage.position_range
@@ -515,14 +518,9 @@ class Crane:
 
     def write_toml(self, path: str | os.PathLike[str]) -> None:
         """Write the crane to a TOML file, atomically (no partial file on failure)."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        try:
-            tmp.write_text(self.to_toml(), encoding="utf-8")
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        from .files import atomic_write_text
+
+        atomic_write_text(path, self.to_toml())
 
 
 # ---------------------------------------------------------------------- parsing
@@ -584,7 +582,9 @@ def _crane_from_dict(data: Mapping[str, Any]) -> Crane:
             unknown = sorted(set(sec) - _SCHEMA["mast.sections"])
             if unknown:
                 allowed = ", ".join(sorted(_SCHEMA["mast.sections"]))
-                raise ParameterError(f"{key}.{unknown[0]}", f"is not a known key (allowed: {allowed})")
+                raise ParameterError(
+                    f"{key}.{unknown[0]}", f"is not a known key (allowed: {allowed})"
+                )
             missing = sorted({"length", "area", "second_moment"} - set(sec))
             if missing:
                 raise ParameterError(f"{key}.{missing[0]}", "is required")

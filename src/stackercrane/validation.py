@@ -16,12 +16,12 @@ import numpy as np
 __all__ = [
     "ParameterError",
     "check_bool",
+    "check_heights",
     "check_integer",
     "check_nonnegative",
     "check_positive",
     "check_real",
     "check_real_array",
-    "check_heights",
 ]
 
 
@@ -43,8 +43,9 @@ class ParameterError(ValueError):
 
     def with_prefix(self, prefix: str) -> ParameterError:
         """Return the same error with ``prefix`` prepended to the parameter name."""
-        return ParameterError(f"{prefix}.{self.parameter}" if prefix else self.parameter,
-                              self.requirement)
+        return ParameterError(
+            f"{prefix}.{self.parameter}" if prefix else self.parameter, self.requirement
+        )
 
 
 def check_real(name: str, value: object) -> float:

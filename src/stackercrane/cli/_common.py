@@ -3,22 +3,23 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from ..files import atomic_write, atomic_write_text
 from ..parameters import Crane
 from ..validation import ParameterError
 
 __all__ = [
-    "CliError",
     "ArgumentParser",
+    "CliError",
     "add_crane_arguments",
+    "atomic_write",
+    "atomic_write_text",
     "crane_from_args",
     "parse_float_list",
     "parse_int_list",
-    "atomic_write_text",
 ]
 
 
@@ -91,28 +92,6 @@ def crane_from_args(args: argparse.Namespace) -> Crane:
     if args.load_position is not None:
         crane = crane.with_load_position(args.load_position)
     return crane
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and rename (no partial files)."""
-    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
-
-
-def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], object]) -> None:
-    """Call ``writer(tmp_path)`` then rename ``tmp_path`` to ``path``.
-
-    The temporary file sits in the same folder and keeps the suffix of
-    ``path`` (so writers that look at the suffix, such as matplotlib, work).
-    On any error the temporary file is removed and ``path`` is untouched.
-    """
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
-    try:
-        writer(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def run_guarded(func: Callable[[], int | None], prog: str) -> int:

@@ -20,7 +20,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     add_crane_arguments(p)
     p.add_argument(
-        "--count", metavar="K", type=int, default=None,
+        "--count",
+        metavar="K",
+        type=int,
+        default=None,
         help="number of modes to show, rigid mode included (default: 10, all with --json)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
