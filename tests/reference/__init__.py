@@ -1,0 +1,1 @@
+"""Independent numerical reference models used to check the ``stackercrane`` library."""
