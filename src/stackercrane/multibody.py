@@ -53,7 +53,7 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 from .parameters import Crane
-from .validation import check_heights
+from .validation import ParameterError, check_heights
 
 if TYPE_CHECKING:
     from .damping import RayleighDamping
@@ -230,6 +230,43 @@ class MultiBodyModel:
             F[0] = force
             return F
         return force * self.displacement_operator([height])[0]
+
+    @cached_property
+    def _node_influence(self) -> np.ndarray:
+        J = self.hinge_influence(self.node_heights)
+        J[0, :] = 0.0
+        return J
+
+    def static_deflection(self, force: object) -> np.ndarray:
+        """Static displacements q (m) under a generalised force, bottom frame held.
+
+        The hinge chain standing on the held frame is statically determinate:
+        the bending moment at hinge k is Σ_i F_i max(z_i - h_k, 0), its rotation
+        that moment divided by S_k, and q follows from the kinematics.  This is
+        exact and well conditioned for any N_d, unlike a solve with S.
+
+        Parameters
+        ----------
+        force : array_like, shape (N_d,) or (N_d, m)
+            Generalised forces in N (horizontal forces at the nodes); the entry
+            of the bottom frame is carried by the support.
+
+        Returns
+        -------
+        ndarray, same shape as ``force``
+            Displacements in m, with q_1 = 0.
+        """
+        F = np.asarray(force, dtype=np.float64)
+        if F.shape[0] != self.dof or F.ndim > 2:
+            raise ParameterError("force", f"must have N_d = {self.dof} rows, got shape {F.shape}")
+        if not np.all(np.isfinite(F)):
+            raise ParameterError("force", "must be finite")
+        J = self._node_influence
+        moments = J.T @ F
+        rotations = moments / (
+            self.hinge_stiffness if F.ndim == 1 else self.hinge_stiffness[:, None]
+        )
+        return J @ rotations
 
     # ------------------------------------------------------------ analyses
     def modes(self, count: int | None = None, damping: RayleighDamping | None = None) -> Modes:

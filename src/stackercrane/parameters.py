@@ -274,6 +274,16 @@ class DampingSpec:
             raise ParameterError("pairs", "need at least two distinct frequencies", list(pairs))
         object.__setattr__(self, "pairs", tuple(clean))
 
+    @classmethod
+    def from_coefficients(cls, a: float, b: float, rigid_body: bool = False) -> DampingSpec:
+        """Damping given by its coefficients a (1/s) and b (s)."""
+        return cls(pairs=None, a=a, b=b, rigid_body=rigid_body)
+
+    @classmethod
+    def from_pairs(cls, pairs: Sequence[Sequence[float]], rigid_body: bool = False) -> DampingSpec:
+        """Damping given by (frequency in Hz, damping ratio) pairs."""
+        return cls(pairs=tuple(tuple(p) for p in pairs), rigid_body=rigid_body)
+
 
 def _paper_sections() -> tuple[MastSection, ...]:
     return (

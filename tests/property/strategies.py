@@ -1,0 +1,57 @@
+"""Hypothesis strategies for random valid cranes."""
+
+from __future__ import annotations
+
+from hypothesis import strategies as st
+
+from stackercrane import (
+    BottomFrame,
+    Crane,
+    HoistUnit,
+    LiftingCarriage,
+    MastSection,
+    Material,
+    TopGuideFrame,
+)
+
+
+@st.composite
+def sections(draw, max_sections: int = 4, max_elements: int = 12):
+    n = draw(st.integers(1, max_sections))
+    return tuple(
+        MastSection(
+            length=draw(st.floats(0.5, 20.0)),
+            area=draw(st.floats(0.002, 0.05)),
+            second_moment=draw(st.floats(1e-4, 5e-3)),
+            elements=draw(st.integers(1, max_elements)),
+        )
+        for _ in range(n)
+    )
+
+
+@st.composite
+def cranes(draw, max_sections: int = 4, max_elements: int = 12, rotary: bool | None = False):
+    """A random admissible crane (SI units); load anywhere in a random range."""
+    secs = draw(sections(max_sections, max_elements))
+    height = sum(s.length for s in secs)
+    lo = draw(st.floats(0.0, 0.5 * height))
+    hi = draw(st.floats(lo, height))
+    pos = draw(st.floats(lo, hi))
+    return Crane(
+        sections=secs,
+        material=Material(
+            youngs_modulus=draw(st.floats(5e10, 3e11)), density=draw(st.floats(2000, 9000))
+        ),
+        bottom_frame=BottomFrame(
+            mass=draw(st.floats(100.0, 1e4)), spring_stiffness=draw(st.floats(1e6, 1e11))
+        ),
+        hoist_unit=HoistUnit(mass=draw(st.floats(1.0, 2000.0)), height=draw(st.floats(0, height))),
+        top_guide_frame=TopGuideFrame(mass=draw(st.floats(1.0, 500.0))),
+        lifting_carriage=LiftingCarriage(
+            mass=draw(st.floats(10.0, 2000.0)),
+            payload=draw(st.floats(0.0, 5000.0)),
+            position=pos,
+            position_range=(lo, hi),
+        ),
+        rotary_inertia=draw(st.booleans()) if rotary is None else rotary,
+    )

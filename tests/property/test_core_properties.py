@@ -1,0 +1,76 @@
+"""Property tests of the multi-body model and its modes over random valid cranes."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+
+from .strategies import cranes
+from reference.beam_fe import beam_static_deflection
+from reference.crane_inputs import reference_sections
+
+SETTINGS = settings(max_examples=25, deadline=None)
+
+
+@SETTINGS
+@given(cranes(rotary=None))
+def test_mass_and_size(crane):
+    model = crane.model()
+    assert model.dof == 2 + sum(crane.elements)
+    np.testing.assert_allclose(model.total_mass, crane.total_mass, rtol=1e-12)
+    M = model.mass_matrix
+    one = np.ones(model.dof)
+    # rotary inertia adds nothing to a rigid translation (rounding of E^-1 aside)
+    np.testing.assert_allclose(one @ M @ one, crane.total_mass, rtol=1e-8)
+    np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-12 * np.abs(M).max())
+    assert np.linalg.eigvalsh(M)[0] > 0  # positive definite
+
+
+@SETTINGS
+@given(cranes(max_elements=6))
+def test_stiffness_symmetric_semidefinite_with_one_zero_mode(crane):
+    model = crane.model()
+    S = model.stiffness_matrix / np.abs(model.stiffness_matrix).max()
+    np.testing.assert_allclose(S, S.T, rtol=0, atol=1e-12)
+    assert np.abs(S @ np.ones(model.dof)).max() < 1e-8
+    # definiteness checked in hinge coordinates, where S = E^-T diag(0, S_k) E^-1 exactly
+    assert np.all(model.hinge_stiffness > 0)
+    modes = model.modes()
+    assert modes.omega[0] == 0.0 and np.all(modes.omega[1:] > 0)
+    assert np.count_nonzero(modes.omega == 0) == 1
+
+
+@SETTINGS
+@given(cranes(rotary=None, max_elements=30))
+def test_modes_are_mass_orthonormal(crane):
+    model = crane.model()
+    modes = model.modes()
+    # kinetic energy form of M: lumped masses plus rotary inertia of the elements,
+    # whose rotations are the cumulative hinge rotations (avoids forming M in q)
+    theta = np.cumsum(modes.hinge_rotations, axis=0)
+    G = modes.shapes.T @ (model.node_masses[:, None] * modes.shapes)
+    G += theta.T @ (model.element_rotary_inertia[:, None] * theta)
+    assert np.abs(G - np.eye(model.dof)).max() < 1e-10
+    K = modes.hinge_rotations.T @ (model.hinge_stiffness[:, None] * modes.hinge_rotations)
+    w2 = modes.omega**2
+    np.testing.assert_allclose(np.diag(K), w2, rtol=1e-9, atol=1e-12 * w2.max())
+
+
+@SETTINGS
+@given(cranes())
+def test_static_tip_deflection_against_beam_theory(crane):
+    """Frame held, horizontal force at the tip: the hinge chain is the midpoint rule
+    of the beam's unit-load integral, whose error for a quadratic is known exactly."""
+    model = crane.model()
+    P, L = 1.0e3, crane.height
+    q = model.static_deflection(model.force_vector(L, P))
+    tip = model.displacement_operator([L])[0] @ q
+    E = crane.material.youngs_modulus
+    correction = sum(
+        (s.length / s.elements) ** 2 / 12.0 * s.length / (E * s.second_moment)
+        for s in crane.sections
+    )
+    beam = beam_static_deflection(
+        reference_sections(crane), E, crane.bottom_frame.spring_stiffness, L, P, [L]
+    )[0]
+    np.testing.assert_allclose(tip, beam - P * correction, rtol=1e-9)

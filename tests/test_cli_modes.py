@@ -1,0 +1,78 @@
+"""The ``stackercrane modes`` command, run as a user would."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stackercrane import Crane
+from stackercrane.cli import main
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper_crane.toml"
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "stackercrane", *args], capture_output=True, text=True, check=False
+    )
+
+
+def test_json_output_matches_the_python_api(capsys):
+    assert main(["modes", "--json", "--load-position", "22", "--elements", "2,6,15"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    modes = Crane().model(22.0, elements=[2, 6, 15]).modes()
+    assert out["dof"] == 25 == len(out["frequencies_hz"])
+    assert out["load_position"] == 22.0
+    assert out["frequencies_hz"][0] == 0.0
+    np.testing.assert_allclose(out["frequencies_hz"], modes.frequencies_hz, rtol=1e-12)
+    assert out["damping_ratios"][0] == 0.0
+    np.testing.assert_allclose(out["damping_ratios"][1:], modes.damping_ratios[1:], rtol=1e-12)
+
+
+def test_config_and_count(tmp_path, capsys):
+    crane = Crane().with_load_position(10.0)
+    path = tmp_path / "c.toml"
+    crane.write_toml(path)
+    assert main(["modes", "--config", str(path), "--json", "--count", "3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["load_position"] == 10.0 and len(out["frequencies_hz"]) == 3
+
+
+def test_table_is_readable():
+    res = run_cli("modes", "--config", str(EXAMPLE))
+    assert res.returncode == 0, res.stderr
+    assert "f [Hz]" in res.stdout and "rigid travel" in res.stdout
+    assert len(res.stdout.splitlines()) == 4 + 10
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["modes", "--load-position", "60"], "lifting_carriage.position"),
+        (["modes", "--elements", "1,2"], "elements"),
+        (["modes", "--elements", "1,x,2"], "--elements"),
+        (["modes", "--count", "0"], "--count"),
+        (["modes", "--config", "no/such/file.toml"], "--config"),
+        (["modes", "--load-position", "abc"], "--load-position"),
+        (["modes", "--frobnicate"], "unrecognized"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, needle):
+    res = run_cli(*args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0]
+    assert "Traceback" not in res.stderr
+
+
+def test_bad_config_value_exits_2(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(EXAMPLE.read_text().replace("payload = 1200.0", "paylod = 1200.0"))
+    res = run_cli("modes", "--config", str(path))
+    assert res.returncode == 2 and "paylod" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
