@@ -1,0 +1,60 @@
+"""``stackercrane report``: every figure of the paper, with its data, and an index page."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..report import FORMATS, generate_report
+from ._common import CliError, add_crane_arguments, crane_from_args
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``report`` sub-command."""
+    p = subparsers.add_parser(
+        "report",
+        help="regenerate the paper's figures (PNG/SVG/PDF + CSV) and an index page",
+        description="Regenerate every analysis of Hajdu & Gáspár for the crane: Figure 3 "
+        "(Rayleigh damping), Figure 4 (Bode diagrams), Figures 5-7 (simulation cases), mode "
+        "shapes and natural frequencies against the load position. Each figure is written with "
+        "the CSV data behind it; OUT/index.html shows them with the crane's parameters. "
+        "Files are replaced whole; progress is printed on stderr.",
+    )
+    add_crane_arguments(p)
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default="report",
+        help="output folder, created if missing (default: ./report)",
+    )
+    p.add_argument(
+        "--format",
+        metavar="FMT[,FMT]",
+        default="png",
+        help=f"figure formats, comma-separated, from {','.join(FORMATS)} (default: png)",
+    )
+    return p
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    fmts = tuple(f.strip().lower() for f in text.split(",") if f.strip())
+    bad = [f for f in fmts if f not in FORMATS]
+    if not fmts or bad:
+        raise CliError(
+            f"--format: expected a comma-separated list of {', '.join(FORMATS)}, got {text!r}"
+        )
+    return fmts
+
+
+def _progress(step: int, total: int, label: str) -> None:
+    sys.stderr.write(f"[{step}/{total}] {label}\n")
+    sys.stderr.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute ``stackercrane report``."""
+    formats = _formats(args.format)
+    crane = crane_from_args(args)
+    report = generate_report(crane, args.out, formats=formats, progress=_progress)
+    sys.stdout.write(f"wrote {len(report.files)} files to {report.out_dir}; open {report.index}\n")
+    return 0

@@ -1,0 +1,574 @@
+"""Reports that regenerate every analysis of Hajdu & Gáspár for a given crane.
+
+:func:`generate_report` writes, into one folder, a figure (PNG, and SVG/PDF on
+request) and the CSV data behind it for each analysis, the crane's TOML, and
+last an ``index.html`` that shows the figures with captions and the crane's
+parameters.  Every file is written atomically (see :mod:`stackercrane.files`):
+re-running into the same folder replaces files whole, and an interrupted run
+leaves no half-written file.
+
+Analyses
+--------
+* Figure 3: damping ratio against natural frequency for the Rayleigh
+  coefficients (equation 22), the model's flexible modes marked;
+* mode shapes of the first flexible modes along the mast (equation 15);
+* first natural frequencies against the lifted-load position;
+* Figure 4(a)/(b): Bode diagrams of the transfer functions (equation 23) from
+  the tractive force to the mast-tip inclination and to the crane position;
+* Figures 5-7: the paper's three simulation cases.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .files import atomic_write_text
+from .modal import Modes
+from .parameters import Crane
+from .validation import ParameterError, check_integer, check_real_array
+
+__all__ = [
+    "FORMATS",
+    "LoadPositionSweep",
+    "ProgressCallback",
+    "Report",
+    "ReportSection",
+    "csv_text",
+    "generate_report",
+    "load_position_sweep",
+]
+
+#: figure formats :func:`generate_report` can write
+FORMATS = ("png", "svg", "pdf")
+
+_A = "\u03b1"  # Greek alpha (natural frequency), kept out of the source for the linter
+_DASH = "\u2013"  # en dash, for ranges
+
+#: ``progress(step, total, label)``: called before each step (1-based)
+ProgressCallback = Callable[[int, int, str], None]
+
+
+def csv_text(header: Sequence[str], columns: Sequence[object]) -> str:
+    """CSV text with one header line and one column per array.
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column names (with units, e.g. ``frequency_hz``).
+    columns : sequence of array_like, each shape (k,)
+        The column values; written with 12 significant digits.
+
+    Returns
+    -------
+    str
+    """
+    cols = [np.asarray(c, dtype=np.float64).ravel() for c in columns]
+    if len(cols) != len(header):
+        raise ParameterError("header", f"needs one name per column ({len(cols)})", list(header))
+    if len({c.size for c in cols}) > 1:
+        raise ParameterError("columns", "must all have the same length")
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    np.savetxt(buf, np.column_stack(cols), delimiter=",", fmt="%.12g")
+    return buf.getvalue()
+
+
+# ------------------------------------------------------------ load-position sweep
+@dataclass(frozen=True, eq=False)
+class LoadPositionSweep:
+    """The first flexible natural frequencies over a range of lifted-load positions.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (k,)
+        Lifted-load positions h_h in m.
+    frequencies_hz : ndarray, shape (k, m)
+        Natural frequency of flexible mode j (column j) at each position, in Hz.
+    names : tuple of str
+        Column names ``f1_hz``, ``f2_hz``, ...
+    """
+
+    positions: np.ndarray
+    frequencies_hz: np.ndarray
+    names: tuple[str, ...]
+
+    def to_csv_text(self) -> str:
+        """CSV text: ``load_position_m`` then one column per mode (Hz)."""
+        return csv_text(("load_position_m", *self.names), (self.positions, *self.frequencies_hz.T))
+
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`to_csv_text` to ``path`` atomically."""
+        return atomic_write_text(path, self.to_csv_text())
+
+
+def load_position_sweep(
+    crane: Crane, positions: object = None, flexible: int = 4
+) -> LoadPositionSweep:
+    """Natural frequencies of the first flexible modes against the lifted-load position.
+
+    A model is built and analysed (section 3) at every position.
+
+    Parameters
+    ----------
+    crane : Crane
+        The crane; its element counts are used.
+    positions : array_like, optional
+        Lifted-load positions in m, each within the carriage's ``position_range``
+        (default: 45 evenly spaced positions over the whole range).
+    flexible : int
+        Number of flexible modes (>= 1, at most N_d - 1).
+
+    Returns
+    -------
+    LoadPositionSweep
+    """
+    if not isinstance(crane, Crane):
+        raise ParameterError("crane", "must be a Crane", crane)
+    k = check_integer("flexible", flexible, 1)
+    lo, hi = crane.lifting_carriage.position_range
+    if positions is None:
+        h = np.linspace(lo, hi, 45) if hi > lo else np.array([lo])
+    else:
+        h = check_real_array("positions", np.atleast_1d(positions))
+        if h.size == 0:
+            raise ParameterError("positions", "must contain at least one position")
+        if np.any(h < lo) or np.any(h > hi):
+            raise ParameterError(
+                "positions", f"must lie within position_range [{lo:g}, {hi:g}] m", h.tolist()
+            )
+    freqs = np.empty((h.size, k))
+    for i, pos in enumerate(h):
+        model = crane.model(load_position=float(pos))
+        if k > model.dof - 1:
+            raise ParameterError("flexible", f"must be <= N_d - 1 = {model.dof - 1}", flexible)
+        freqs[i] = model.modes(k + 1).frequencies_hz[1:]
+    names = tuple(f"f{j + 1}_hz" for j in range(k))
+    return LoadPositionSweep(positions=h, frequencies_hz=freqs, names=names)
+
+
+# -------------------------------------------------------------------- the report
+@dataclass(frozen=True)
+class ReportSection:
+    """One analysis of a report.
+
+    Attributes
+    ----------
+    key : str
+        Short identifier, e.g. ``"fig3"``.
+    title : str
+        Heading shown on the index page.
+    caption : str
+        Caption shown under the figure.
+    figures : tuple of Path
+        The figure in each requested format.
+    data : tuple of Path
+        The CSV files behind the figure.
+    """
+
+    key: str
+    title: str
+    caption: str
+    figures: tuple[Path, ...]
+    data: tuple[Path, ...]
+
+
+@dataclass(frozen=True)
+class Report:
+    """What :func:`generate_report` wrote.
+
+    Attributes
+    ----------
+    crane : Crane
+        The crane reported on.
+    out_dir : Path
+        The output folder.
+    index : Path
+        The index page (``index.html``).
+    sections : tuple of ReportSection
+        The analyses, in the order of the index page.
+    parameters : Path
+        The crane description as TOML (``crane.toml``), reproducible input.
+    """
+
+    crane: Crane
+    out_dir: Path
+    index: Path
+    sections: tuple[ReportSection, ...]
+    parameters: Path
+
+    @property
+    def files(self) -> tuple[Path, ...]:
+        """Every file written, the index page last."""
+        out: list[Path] = []
+        for sec in self.sections:
+            out.extend(sec.figures)
+            out.extend(sec.data)
+        out.append(self.parameters)
+        out.append(self.index)
+        return tuple(out)
+
+
+def _check_formats(formats: object) -> tuple[str, ...]:
+    if isinstance(formats, str):
+        formats = (formats,)
+    if not isinstance(formats, Sequence) or len(formats) == 0:
+        raise ParameterError("formats", f"must be a non-empty list of {', '.join(FORMATS)}")
+    out: list[str] = []
+    for f in formats:
+        if not isinstance(f, str) or f.lower() not in FORMATS:
+            raise ParameterError("formats", f"each must be one of {', '.join(FORMATS)}", f)
+        if f.lower() not in out:
+            out.append(f.lower())
+    return tuple(out)
+
+
+class _Writer:
+    """Writes figures and CSVs of one report into ``out_dir``, atomically."""
+
+    def __init__(self, out_dir: Path, formats: tuple[str, ...], dpi: int) -> None:
+        self.out_dir = out_dir
+        self.formats = formats
+        self.dpi = dpi
+
+    def figure(self, fig: object, stem: str) -> tuple[Path, ...]:
+        from .plotting import save_figure
+
+        return tuple(
+            save_figure(fig, self.out_dir / f"{stem}.{fmt}", dpi=self.dpi) for fmt in self.formats
+        )
+
+    def csv(self, name: str, text: str) -> Path:
+        return atomic_write_text(self.out_dir / name, text)
+
+
+def _crane_label(crane: Crane, load_position: float | None = None) -> str:
+    """``"<name>, lifted load at $h_h$ = 44 m"`` for figure titles (matplotlib mathtext)."""
+    h = crane.lifting_carriage.position if load_position is None else load_position
+    name = crane.name.replace("$", r"\$")
+    return f"{name}, lifted load at $h_h$ = {h:g} m"
+
+
+def _modes_csv(modes: Modes) -> str:
+    j = np.arange(modes.count)
+    with np.errstate(divide="ignore"):
+        period = np.where(modes.omega > 0, modes.periods, np.inf)
+    return csv_text(
+        ("mode", "frequency_hz", "omega_rad_s", "period_s", "damping_ratio", "modal_damping_1_s"),
+        (j, modes.frequencies_hz, modes.omega, period, modes.damping_ratios, modes.modal_damping),
+    )
+
+
+def _damping_section(w: _Writer, crane: Crane, modes: Modes) -> ReportSection:
+    from .plotting.modal import damping_ratio_curve, plot_damping_ratio
+
+    damping = modes.damping
+    pairs = crane.damping.pairs
+    lo, hi = 0.05, 30.0
+    if pairs is not None:
+        lo = min(lo, 0.5 * min(p[0] for p in pairs))
+        hi = max(hi, 2.0 * max(p[0] for p in pairs))
+    f = np.geomspace(lo, hi, 400)
+    total, mass_term, stiffness_term = damping_ratio_curve(damping, f)
+    fig = plot_damping_ratio(
+        damping,
+        modes,
+        pairs=pairs,
+        frequency_range=(lo, hi),
+        title=(
+            "Figure 3: damping ratio vs natural frequency, Rayleigh damping "
+            f"a = {damping.a:.4g} 1/s, b = {damping.b:.4g} s\n{_crane_label(crane)}"
+        ),
+    )
+    figures = w.figure(fig, "fig3_damping_ratio")
+    data = (
+        w.csv(
+            "fig3_damping_ratio.csv",
+            csv_text(
+                ("frequency_hz", "damping_ratio", "mass_term", "stiffness_term"),
+                (f, total, mass_term, stiffness_term),
+            ),
+        ),
+        w.csv("modes.csv", _modes_csv(modes)),
+    )
+    spec = (
+        "from the specification pairs "
+        + ", ".join(f"ζ = {100 * z:g} % at {fp:g} Hz" for fp, z in pairs)
+        if pairs is not None
+        else "given directly"
+    )
+    n_in = int(
+        np.count_nonzero((modes.frequencies_hz[1:] >= lo) & (modes.frequencies_hz[1:] <= hi))
+    )
+    caption = (
+        f"Damping ratio ζ = a/(2{_A}) + b{_A}/2 (equation 22) of the Rayleigh damping D = aM + bS "
+        f"(equation 18) with a = {damping.a:.4g} 1/s and b = {damping.b:.4g} s, {spec}. "
+        f"Dots: the model's {n_in} flexible modes between {lo:g} and {hi:g} Hz. "
+        "The rigid travel mode is "
+        + ("damped by the literal aM term." if damping.rigid_body else "left undamped.")
+    )
+    return ReportSection("fig3", "Figure 3: Rayleigh damping", caption, figures, data)
+
+
+def _mode_shape_section(w: _Writer, crane: Crane, modes: Modes) -> ReportSection:
+    from .plotting.modal import normalised_mode_shapes, plot_mode_shapes
+
+    count = min(4, modes.count - 1)
+    z = np.linspace(0.0, modes.height, 451)
+    shapes = normalised_mode_shapes(modes, z, count)
+    lc = crane.lifting_carriage
+    components = {
+        "bottom frame (mast foot), 0 m": 0.0,
+        f"hoist unit, {crane.hoist_unit.height:g} m": crane.hoist_unit.height,
+        f"lifting carriage + payload, h_h = {lc.position:g} m": lc.position,
+        f"top guide frame (mast tip), {crane.height:g} m": crane.height,
+    }
+    fig = plot_mode_shapes(
+        modes,
+        count=count,
+        heights=z,
+        components=components,
+        title=f"Mode shapes of the first {count} flexible modes\n{_crane_label(crane)}",
+    )
+    figures = w.figure(fig, "mode_shapes")
+    data = (
+        w.csv(
+            "mode_shapes.csv",
+            csv_text(("height_m", *(f"mode_{j + 1}" for j in range(count))), (z, *shapes.T)),
+        ),
+    )
+    caption = (
+        f"Horizontal displacement of the first {count} flexible modes along the mast "
+        "(equation 15, read along the rigid elements), each normalised to a largest "
+        "displacement of 1 and signed so that the tip moves positively. The displacement at "
+        "the foot is the bottom frame's: in a free mode the travelling crane moves against "
+        "the mast."
+    )
+    return ReportSection("mode_shapes", "Mode shapes", caption, figures, data)
+
+
+def _sweep_section(w: _Writer, crane: Crane, points: int) -> ReportSection:
+    from .plotting.modal import plot_frequencies_vs_load_position
+
+    lo, hi = crane.lifting_carriage.position_range
+    nd = crane.model().dof
+    count = min(4, nd - 1)
+    positions = np.linspace(lo, hi, points) if hi > lo else np.array([lo])
+    sweep = load_position_sweep(crane, positions, count)
+    fig = plot_frequencies_vs_load_position(
+        sweep.positions,
+        sweep.frequencies_hz,
+        current=crane.lifting_carriage.position,
+        title=f"First {count} natural frequencies vs lifted-load position\n"
+        + crane.name.replace("$", r"\$"),
+    )
+    figures = w.figure(fig, "frequencies_vs_load_position")
+    data = (w.csv("frequencies_vs_load_position.csv", sweep.to_csv_text()),)
+    caption = (
+        f"Natural frequencies of the first {count} flexible modes for {sweep.positions.size} "
+        f"lifted-load positions over the whole range {lo:g}{_DASH}{hi:g} m (a model is built "
+        "at every position). The dashed line marks the configured load position."
+    )
+    return ReportSection(
+        "frequencies_vs_load_position",
+        "Natural frequencies against the lifted-load position",
+        caption,
+        figures,
+        data,
+    )
+
+
+# ------------------------------------------------------------------- index page
+_CSS = """
+body { font-family: sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
+       color: #222; line-height: 1.45; }
+table { border-collapse: collapse; margin: 1em 0; }
+td, th { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: left; }
+th { background: #eee; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+figure { margin: 1.5em 0; }
+figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.95em; color: #333; }
+.files { font-size: 0.9em; }
+"""
+
+
+def _parameter_rows(crane: Crane, modes: Modes) -> list[tuple[str, str, str]]:
+    lc = crane.lifting_carriage
+    damping = modes.damping
+    rows = [
+        ("crane", html.escape(crane.name), ""),
+        ("mast height", f"{crane.height:g}", "m"),
+    ]
+    for i, s in enumerate(crane.sections):
+        rows.append(
+            (
+                f"mast section {i + 1}: length l, area A, second moment I, elements N",
+                f"{s.length:g}, {s.area:g}, {s.second_moment:g}, {s.elements}",
+                f"m, m², m⁴, {_DASH}",
+            )
+        )
+    rows += [
+        ("Young's modulus E", f"{crane.material.youngs_modulus:g}", "Pa"),
+        ("density \u03c1", f"{crane.material.density:g}", "kg/m³"),
+        ("mast mass", f"{crane.mast_mass:.6g}", "kg"),
+        ("bottom frame mass", f"{crane.bottom_frame.mass:g}", "kg"),
+        ("bottom-frame spiral spring S_b", f"{crane.bottom_frame.spring_stiffness:g}", "N·m/rad"),
+        (
+            "hoist unit mass, height",
+            f"{crane.hoist_unit.mass:g}, {crane.hoist_unit.height:g}",
+            "kg, m",
+        ),
+        ("top guide frame mass (at the tip)", f"{crane.top_guide_frame.mass:g}", "kg"),
+        ("lifting carriage mass, payload", f"{lc.mass:g}, {lc.payload:g}", "kg"),
+        ("lifted-load position h_h", f"{lc.position:g}", "m"),
+        (
+            "lifted-load position range",
+            f"{lc.position_range[0]:g} {_DASH} {lc.position_range[1]:g}",
+            "m",
+        ),
+        ("total mass", f"{crane.total_mass:.6g}", "kg"),
+        ("rotary inertia of the elements", "on" if crane.rotary_inertia else "off", ""),
+    ]
+    if crane.damping.pairs is not None:
+        rows.append(
+            (
+                "damping specification (f, ζ)",
+                "; ".join(f"{f:g} Hz, {100 * z:g} %" for f, z in crane.damping.pairs),
+                "",
+            )
+        )
+    rows += [
+        ("Rayleigh a, b (D = aM + bS)", f"{damping.a:.6g}, {damping.b:.6g}", "1/s, s"),
+        ("rigid travel mode", "damped (aM)" if damping.rigid_body else "undamped", ""),
+        ("degrees of freedom N_d", f"{sum(crane.elements) + 2}", ""),
+    ]
+    k = min(6, modes.count - 1)
+    rows.append(
+        (
+            f"first {k} natural frequencies",
+            ", ".join(f"{f:.4g}" for f in modes.frequencies_hz[1 : k + 1]),
+            "Hz",
+        )
+    )
+    return rows
+
+
+def _index_html(crane: Crane, modes: Modes, sections: Sequence[ReportSection], toml: Path) -> str:
+    esc = html.escape
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en">',
+        "<head>",
+        '<meta charset="utf-8">',
+        f"<title>Stacker crane report: {esc(crane.name)}</title>",
+        f"<style>{_CSS}</style>",
+        "</head>",
+        "<body>",
+        f"<h1>Stacker crane report: {esc(crane.name)}</h1>",
+        "<p>Multi-body model of a single-mast stacker crane after Hajdu &amp; Gáspár. "
+        "Every figure below has the CSV data it was drawn from next to it. "
+        f'The crane description is in <a href="{esc(toml.name)}">{esc(toml.name)}</a> '
+        "(input for <code>stackercrane report --config</code>).</p>",
+        "<h2>Crane parameters</h2>",
+        "<table>",
+        "<tr><th>parameter</th><th>value</th><th>unit</th></tr>",
+    ]
+    for name, value, unit in _parameter_rows(crane, modes):
+        parts.append(
+            f'<tr><td>{esc(name)}</td><td class="num">{value}</td><td>{esc(unit)}</td></tr>'
+        )
+    parts.append("</table>")
+    parts.append("<h2>Contents</h2><ul>")
+    parts.extend(f'<li><a href="#{esc(s.key)}">{esc(s.title)}</a></li>' for s in sections)
+    parts.append("</ul>")
+    for sec in sections:
+        parts.append(f'<h2 id="{esc(sec.key)}">{esc(sec.title)}</h2>')
+        shown = next((p for p in sec.figures if p.suffix in (".png", ".svg")), None)
+        parts.append("<figure>")
+        if shown is not None:
+            parts.append(f'<img src="{esc(shown.name)}" alt="{esc(sec.title)}">')
+        parts.append(f"<figcaption>{esc(sec.caption)}</figcaption>")
+        parts.append("</figure>")
+        links = [f'<a href="{esc(p.name)}">{esc(p.name)}</a>' for p in (*sec.figures, *sec.data)]
+        parts.append(f'<p class="files">Files: {", ".join(links)}</p>')
+    parts += ["</body>", "</html>", ""]
+    return "\n".join(parts)
+
+
+# --------------------------------------------------------------------- public API
+def generate_report(
+    crane: Crane,
+    out_dir: str | os.PathLike[str],
+    formats: Sequence[str] = ("png",),
+    progress: ProgressCallback | None = None,
+    *,
+    sweep_points: int = 45,
+    dpi: int = 130,
+) -> Report:
+    """Regenerate every analysis of the paper for ``crane`` into ``out_dir``.
+
+    Writes one figure per requested format and the CSV data behind it for
+    each analysis (see the module notes), ``crane.toml``, and last
+    ``index.html``.  Every file is written atomically; files of an earlier
+    report in the same folder are replaced whole.
+
+    Parameters
+    ----------
+    crane : Crane
+        The crane (its configured load position is used for the modal
+        figures).
+    out_dir : path
+        Output folder; created if missing.
+    formats : sequence of str
+        Figure formats, any of ``"png"``, ``"svg"``, ``"pdf"`` (default PNG).
+    progress : callable, optional
+        ``progress(step, total, label)`` called before each step (1-based).
+    sweep_points : int
+        Number of load positions of the frequency sweep (>= 2).
+    dpi : int
+        Resolution of the PNG figures in dots per inch.
+
+    Returns
+    -------
+    Report
+    """
+    if not isinstance(crane, Crane):
+        raise ParameterError("crane", "must be a Crane", crane)
+    fmts = _check_formats(formats)
+    points = check_integer("sweep_points", sweep_points, 2)
+    dpi = check_integer("dpi", dpi, 10)
+    if progress is not None and not callable(progress):
+        raise ParameterError("progress", "must be callable as progress(step, total, label)")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    w = _Writer(out, fmts, dpi)
+
+    model = crane.model()
+    modes = model.modes()
+
+    steps: list[tuple[str, Callable[[], ReportSection]]] = [
+        ("Figure 3: damping ratio vs natural frequency", lambda: _damping_section(w, crane, modes)),
+        ("mode shapes", lambda: _mode_shape_section(w, crane, modes)),
+        (
+            "natural frequencies vs load position",
+            lambda: _sweep_section(w, crane, points),
+        ),
+    ]
+    total = len(steps) + 1
+    sections: list[ReportSection] = []
+    for i, (label, step) in enumerate(steps, start=1):
+        if progress is not None:
+            progress(i, total, label)
+        sections.append(step())
+    if progress is not None:
+        progress(total, total, "index page")
+    toml = atomic_write_text(out / "crane.toml", crane.to_toml())
+    index = atomic_write_text(out / "index.html", _index_html(crane, modes, sections, toml))
+    return Report(crane=crane, out_dir=out, index=index, sections=tuple(sections), parameters=toml)
