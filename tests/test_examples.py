@@ -1,0 +1,97 @@
+"""The example scripts run, print what they promise and write nothing unasked."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+from stackercrane import Crane
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def _run(script: str, *args: str, cwd: Path) -> str:
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+def _reference_frequencies_hz(load_position: float, count: int) -> np.ndarray:
+    """First flexible natural frequencies by a dense eigh on M, S (N_d = 48 is small)."""
+    model = Crane().model(load_position=load_position)
+    lam = eigh(model.stiffness_matrix, model.mass_matrix, eigvals_only=True)
+    return np.sqrt(np.abs(lam[1 : count + 1])) / (2 * np.pi)
+
+
+def test_every_example_is_tested():
+    scripts = {p.name for p in EXAMPLES.glob("*.py")}
+    tested = {
+        "quickstart.py",
+        "load_position_sweep.py",
+        "custom_crane.py",
+        "bode_and_simulation.py",
+    }
+    assert scripts <= tested, f"untested examples: {sorted(scripts - tested)}"
+
+
+def test_quickstart(tmp_path):
+    out = _run("quickstart.py", cwd=tmp_path)
+    assert "Hajdu" in out
+    for h in (1, 22, 44):
+        line = next(x for x in out.splitlines() if re.match(rf"h_h = +{h} m", x))
+        freqs = [float(v) for v in line.split("f = ")[1].split(" Hz")[0].split(",")]
+        np.testing.assert_allclose(freqs, _reference_frequencies_hz(float(h), 4), atol=6e-4)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_load_position_sweep(tmp_path):
+    out = _run("load_position_sweep.py", cwd=tmp_path)
+    assert "f1_hz" in out and "lowest first natural frequency" in out
+    rows = [x.split() for x in out.splitlines() if re.match(r"^\s+\d+\.\d\d\s", x)]
+    assert len(rows) == 12
+    h, f1 = float(rows[5][0]), float(rows[5][1])
+    assert f1 == pytest.approx(_reference_frequencies_hz(h, 1)[0], abs=6e-5)
+    assert list(tmp_path.iterdir()) == []
+    png = tmp_path / "sweep.png"
+    out = _run("load_position_sweep.py", "--plot", str(png), cwd=tmp_path)
+    assert png.stat().st_size > 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.png"]
+
+
+def test_custom_crane(tmp_path):
+    out = _run("custom_crane.py", cwd=tmp_path)
+    assert "read paper_crane.toml" in out
+    # the printed TOML is a valid crane description with the changed values
+    toml = out.split("pass it to --config):\n", 1)[1]
+    path = tmp_path / "custom.toml"
+    path.write_text(toml, encoding="utf-8")
+    crane = Crane.from_toml(path)
+    assert crane.lifting_carriage.payload == 2000.0
+    assert crane.sections[-1].second_moment == pytest.approx(1.5 * 0.00106)
+    table = [x.split() for x in out.splitlines() if re.match(r"^\s+[1-4]\s+\d", x)]
+    model = crane.model(load_position=44.0)
+    lam = eigh(model.stiffness_matrix, model.mass_matrix, eigvals_only=True)
+    ref = np.sqrt(np.abs(lam[1:5])) / (2 * np.pi)
+    np.testing.assert_allclose([float(r[2]) for r in table], ref, atol=6e-4)
+    path.unlink()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bode_and_simulation(tmp_path):
+    if not (EXAMPLES / "bode_and_simulation.py").exists():
+        pytest.skip("bode_and_simulation.py needs the linear-model and simulation modules")
+    out = _run("bode_and_simulation.py", str(tmp_path / "out"), cwd=tmp_path)
+    assert "resonance" in out
+    assert "peak tip inclination" in out

@@ -1,0 +1,295 @@
+"""``generate_report`` and ``stackercrane report``: files, contents, atomicity, errors."""
+
+from __future__ import annotations
+
+import csv
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from scipy.linalg import eigh
+
+from stackercrane import Crane, ParameterError
+from stackercrane.cli import main
+from stackercrane.report import (
+    Report,
+    csv_text,
+    generate_report,
+    load_position_sweep,
+)
+
+ELEMENTS = (1, 3, 6)  # a coarse crane (N_d = 12): quick, and eigh is exact enough on it
+
+#: every figure of the report (stem) with the CSV files behind it and their headers
+EXPECTED = {
+    "fig3_damping_ratio": {
+        "fig3_damping_ratio.csv": ["frequency_hz", "damping_ratio", "mass_term", "stiffness_term"],
+        "modes.csv": [
+            "mode",
+            "frequency_hz",
+            "omega_rad_s",
+            "period_s",
+            "damping_ratio",
+            "modal_damping_1_s",
+        ],
+    },
+    "mode_shapes": {
+        "mode_shapes.csv": ["height_m", "mode_1", "mode_2", "mode_3", "mode_4"],
+    },
+    "frequencies_vs_load_position": {
+        "frequencies_vs_load_position.csv": [
+            "load_position_m",
+            "f1_hz",
+            "f2_hz",
+            "f3_hz",
+            "f4_hz",
+        ],
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def crane() -> Crane:
+    return Crane(name="coarse test crane").with_elements(ELEMENTS)
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory, crane):
+    out = tmp_path_factory.mktemp("report")
+    calls = []
+    report = generate_report(
+        crane,
+        out,
+        formats=("png", "svg"),
+        progress=lambda i, n, label: calls.append((i, n, label)),
+        sweep_points=6,
+    )
+    return out, report, calls
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with path.open(encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+
+
+def _reference_omega(crane: Crane, load_position: float | None = None) -> np.ndarray:
+    """Natural frequencies (rad/s) by a dense eigh on the model's M and S."""
+    model = crane.model(load_position=load_position)
+    lam = eigh(model.stiffness_matrix, model.mass_matrix, eigvals_only=True)
+    return np.sqrt(np.abs(lam))
+
+
+def test_every_figure_and_csv_is_written(report_dir):
+    out, report, _ = report_dir
+    assert isinstance(report, Report)
+    for stem, data in EXPECTED.items():
+        for fmt in ("png", "svg"):
+            assert (out / f"{stem}.{fmt}").stat().st_size > 0
+        for name, header in data.items():
+            path = out / name
+            assert path.stat().st_size > 0
+            got, values = _read_csv(path)
+            assert got == header, name
+            assert values.shape[1] == len(header) and values.shape[0] >= 2
+    assert (out / "index.html").stat().st_size > 0
+    assert Crane.from_toml(out / "crane.toml") == report.crane
+    assert set(report.files) == set(out.iterdir())
+    assert report.files[-1] == out / "index.html"
+
+
+def test_png_is_a_png(report_dir):
+    out, _, _ = report_dir
+    for stem in EXPECTED:
+        assert (out / f"{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_index_references_every_figure_and_the_parameters(report_dir, crane):
+    out, report, _ = report_dir
+    text = (out / "index.html").read_text(encoding="utf-8")
+    for stem, data in EXPECTED.items():
+        assert f'<img src="{stem}.png"' in text
+        assert f'href="{stem}.svg"' in text
+        for name in data:
+            assert f'href="{name}"' in text
+    # every referenced file exists (relative links)
+    for ref in re.findall(r'(?:src|href)="([^"#]+)"', text):
+        assert (out / ref).is_file(), ref
+    assert crane.name in text
+    assert "S_b" in text and "N·m/rad" in text
+    assert len(report.sections) == len(EXPECTED)
+    for sec in report.sections:
+        assert sec.caption and sec.caption in text.replace("&#x27;", "'")
+
+
+def test_progress_is_reported_in_order(report_dir):
+    _, report, calls = report_dir
+    total = calls[0][1]
+    assert [c[0] for c in calls] == list(range(1, total + 1))
+    assert all(c[1] == total for c in calls)
+    assert total == len(report.sections) + 1
+    assert all(isinstance(c[2], str) and c[2] for c in calls)
+
+
+def test_modes_csv_matches_an_independent_eigensolution(report_dir, crane):
+    out, _, _ = report_dir
+    _, values = _read_csv(out / "modes.csv")
+    omega = _reference_omega(crane)
+    np.testing.assert_allclose(values[1:, 2], omega[1:], rtol=1e-7)
+    np.testing.assert_allclose(values[1:, 1], omega[1:] / (2 * np.pi), rtol=1e-7)
+    np.testing.assert_allclose(values[1:, 3], 2 * np.pi / omega[1:], rtol=1e-7)
+    assert values[0, 1] == 0.0 and np.isnan(values[0, 4])
+    # damping ratios: (a, b) from the two specification pairs by hand (equation 21)
+    w = 2 * np.pi * np.array([0.5, 2.5])
+    a, b = np.linalg.solve(np.column_stack((np.ones(2), w**2)), 2 * 0.02 * w)
+    np.testing.assert_allclose(values[1:, 4], a / (2 * omega[1:]) + b * omega[1:] / 2, rtol=1e-6)
+    np.testing.assert_allclose(values[1:, 5], a + b * omega[1:] ** 2, rtol=1e-6)
+    assert values[0, 5] == 0.0  # rigid travel mode undamped by default
+
+
+def test_damping_csv_follows_equation_22(report_dir):
+    out, _, _ = report_dir
+    _, v = _read_csv(out / "fig3_damping_ratio.csv")
+    w = 2 * np.pi * v[:, 0]
+    wp = 2 * np.pi * np.array([0.5, 2.5])
+    a, b = np.linalg.solve(np.column_stack((np.ones(2), wp**2)), 2 * 0.02 * wp)
+    np.testing.assert_allclose(v[:, 2], a / (2 * w), rtol=1e-9)
+    np.testing.assert_allclose(v[:, 3], b * w / 2, rtol=1e-9)
+    np.testing.assert_allclose(v[:, 1], v[:, 2] + v[:, 3], rtol=1e-9)
+    assert v[0, 0] <= 0.05 and v[-1, 0] >= 30.0
+
+
+def test_mode_shapes_csv(report_dir, crane):
+    out, _, _ = report_dir
+    _, v = _read_csv(out / "mode_shapes.csv")
+    z = v[:, 0]
+    assert z[0] == 0.0 and z[-1] == pytest.approx(crane.height)
+    np.testing.assert_allclose(np.max(np.abs(v[:, 1:]), axis=0), 1.0, rtol=1e-9)
+    # a mode's shape solves (S - α² M) ψ = 0: read it back at the node heights
+    model = crane.model()
+    omega = _reference_omega(crane)
+    nodes = model.node_heights
+    for j in range(1, 5):
+        psi = np.interp(nodes, z, v[:, j])  # piecewise linear along rigid elements
+        res = model.stiffness_matrix @ psi - omega[j] ** 2 * model.mass_matrix @ psi
+        scale = np.linalg.norm(model.stiffness_matrix @ psi)
+        assert np.linalg.norm(res) < 1e-6 * scale
+
+
+def test_sweep_csv_matches_eigh_at_every_position(report_dir, crane):
+    out, _, _ = report_dir
+    _, v = _read_csv(out / "frequencies_vs_load_position.csv")
+    lo, hi = crane.lifting_carriage.position_range
+    np.testing.assert_allclose(v[:, 0], np.linspace(lo, hi, 6))
+    for row in v:
+        ref = _reference_omega(crane, row[0])[1:5] / (2 * np.pi)
+        np.testing.assert_allclose(row[1:], ref, rtol=1e-7)
+
+
+def test_load_position_sweep_validates(crane):
+    with pytest.raises(ParameterError, match="positions"):
+        load_position_sweep(crane, [0.5, 10.0])
+    with pytest.raises(ParameterError, match="flexible"):
+        load_position_sweep(crane, [10.0], flexible=0)
+    with pytest.raises(ParameterError, match="flexible"):
+        load_position_sweep(crane, [10.0], flexible=12)
+    sweep = load_position_sweep(crane, [10.0, 20.0], flexible=2)
+    assert sweep.names == ("f1_hz", "f2_hz")
+    assert sweep.to_csv_text().splitlines()[0] == "load_position_m,f1_hz,f2_hz"
+
+
+def test_csv_text_checks_shapes():
+    assert csv_text(("x", "y"), ([1.0, 2.0], [3.0, 4.0])) == "x,y\n1,3\n2,4\n"
+    with pytest.raises(ParameterError):
+        csv_text(("x",), ([1.0], [2.0]))
+    with pytest.raises(ParameterError):
+        csv_text(("x", "y"), ([1.0], [2.0, 3.0]))
+
+
+def test_bad_arguments(crane, tmp_path):
+    with pytest.raises(ParameterError, match="formats"):
+        generate_report(crane, tmp_path, formats=("gif",))
+    with pytest.raises(ParameterError, match="formats"):
+        generate_report(crane, tmp_path, formats=())
+    with pytest.raises(ParameterError, match="crane"):
+        generate_report("crane", tmp_path)
+    with pytest.raises(ParameterError, match="progress"):
+        generate_report(crane, tmp_path, progress="yes")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_rerun_replaces_files_whole(crane, tmp_path):
+    generate_report(crane, tmp_path, sweep_points=3)
+    stale = tmp_path / "modes.csv"
+    stale.write_text("garbage\n", encoding="utf-8")
+    (tmp_path / "mode_shapes.png").write_bytes(b"not a png")
+    generate_report(crane, tmp_path, sweep_points=3)
+    assert stale.read_text(encoding="utf-8").startswith("mode,frequency_hz")
+    assert (tmp_path / "mode_shapes.png").read_bytes()[:4] == b"\x89PNG"
+    assert not [p for p in tmp_path.iterdir() if ".partial" in p.name]
+
+
+def test_failure_midway_leaves_no_partial_file(crane, tmp_path, monkeypatch):
+    generate_report(crane, tmp_path, sweep_points=3)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    original = Figure.savefig
+    calls = {"n": 0}
+
+    def failing_savefig(self, fname, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:  # the second figure: half-written, then an error
+            Path(fname).write_bytes(b"\x89PNG half")
+            raise RuntimeError("disk full")
+        return original(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", failing_savefig)
+    with pytest.raises(RuntimeError, match="disk full"):
+        generate_report(crane.with_load_position(20.0), tmp_path, sweep_points=3)
+    names = {p.name for p in tmp_path.iterdir()}
+    assert not [n for n in names if ".partial" in n]
+    assert names == set(before)
+    # the figure that failed and the index page are the previous run's, whole
+    assert (tmp_path / "mode_shapes.png").read_bytes() == before["mode_shapes.png"]
+    assert (tmp_path / "index.html").read_bytes() == before["index.html"]
+
+
+# ----------------------------------------------------------------------- CLI
+def test_cli_report(tmp_path, capsys):
+    cfg = tmp_path / "crane.toml"
+    cfg.write_text(Crane().with_elements(ELEMENTS).to_toml(), encoding="utf-8")
+    out = tmp_path / "rep"
+    status = main(["report", "--config", str(cfg), "--out", str(out), "--format", "png,pdf"])
+    captured = capsys.readouterr()
+    assert status == 0
+    lines = captured.err.splitlines()
+    assert lines and all(re.match(r"^\[\d+/\d+\] \S", x) for x in lines)
+    assert str(out / "index.html") in captured.out
+    for stem in EXPECTED:
+        assert (out / f"{stem}.png").stat().st_size > 0
+        assert (out / f"{stem}.pdf").read_bytes()[:4] == b"%PDF"
+
+
+@pytest.mark.parametrize(
+    "content",
+    [None, "this is = not toml [", "[mast]\nbogus_key = 1\n", "[bottom_frame]\nmass = -3.0\n"],
+)
+def test_cli_bad_config_is_one_line_and_status_2(tmp_path, capsys, content):
+    cfg = tmp_path / "bad.toml"
+    if content is not None:
+        cfg.write_text(content, encoding="utf-8")
+    status = main(["report", "--config", str(cfg), "--out", str(tmp_path / "rep")])
+    captured = capsys.readouterr()
+    assert status == 2
+    assert len(captured.err.strip().splitlines()) == 1
+    assert "Traceback" not in captured.err
+    assert not (tmp_path / "rep").exists()
+
+
+def test_cli_bad_format(tmp_path, capsys):
+    status = main(["report", "--out", str(tmp_path / "rep"), "--format", "png,gif"])
+    captured = capsys.readouterr()
+    assert status == 2
+    assert len(captured.err.strip().splitlines()) == 1
+    assert "--format" in captured.err
