@@ -45,6 +45,7 @@ S = E^{-T} diag(0, S_k) E^{-1}.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
@@ -299,7 +300,9 @@ class MultiBodyModel:
 def _hinges(crane: Crane) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Hinge heights (m), stiffnesses (N*m/rad) and section boundaries (m)."""
     E = crane.material.youngs_modulus
-    bounds = np.concatenate(([0.0], np.cumsum([s.length for s in crane.sections])))
+    lengths = [s.length for s in crane.sections]
+    # correctly rounded partial sums, so that the tip is exactly crane.height
+    bounds = np.array([math.fsum(lengths[:i]) for i in range(len(lengths) + 1)])
     heights = [np.zeros(1)]
     stiff = [np.array([crane.bottom_frame.spring_stiffness])]
     for i, sec in enumerate(crane.sections):
