@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Continuous integration explores a fixed set of examples (reproducible runs);
+# local runs draw new random cranes every time.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 # make the independent reference models (tests/reference) importable
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from stackercrane import Crane
+from stackercrane import Crane  # noqa: E402
 
 
 @pytest.fixture
