@@ -24,22 +24,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _timing import median_time
 from stackercrane import Crane
 
-from reference.beam_fe import beam_frequencies
-from reference.crane_inputs import reference_point_masses, reference_sections
+from reference.crane_inputs import reference_frequencies
 
 
 def main() -> None:
     crane = Crane().with_load_position(22.0)
-    ref = beam_frequencies(
-        reference_sections(crane),
-        2.1e11,
-        7850.0,
-        2418.0,
-        1e9,
-        reference_point_masses(crane),
-        count=1,
-        elements_per_metre=8.0,
-    )[0]
+    ref = reference_frequencies(crane, 1, elements_per_metre=8.0)[0]
     print(f"continuum reference f1 = {ref:.9f} Hz (load at 22 m)")
     header = (
         f"{'N_d':>5} {'stackercrane [ms]':>18} {'scipy eigh [ms]':>16} {'ratio':>7}"

@@ -18,8 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from stackercrane import Crane
 
-from reference.beam_fe import beam_frequencies
-from reference.crane_inputs import reference_point_masses, reference_sections
+from reference.crane_inputs import reference_frequencies
 
 REFINED = (64, 192, 480)
 
@@ -30,16 +29,7 @@ def main() -> None:
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for load in (1.0, 22.0, 44.0):
         crane = base.with_load_position(load)
-        ref = beam_frequencies(
-            reference_sections(crane),
-            2.1e11,
-            7850.0,
-            2418.0,
-            1e9,
-            reference_point_masses(crane),
-            count=4,
-            elements_per_metre=8.0,
-        )
+        ref = reference_frequencies(crane, 4, elements_per_metre=8.0)
         coarse = crane.model().modes(5).frequencies_hz[1:]
         fine = crane.model(elements=REFINED).modes(5).frequencies_hz[1:]
         for j in range(4):

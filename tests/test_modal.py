@@ -8,21 +8,12 @@ import scipy.linalg
 
 from stackercrane import Crane, ParameterError
 
-from reference.beam_fe import beam_frequencies
-from reference.crane_inputs import reference_point_masses, reference_sections
+from reference.crane_inputs import crane_arguments, reference_frequencies
 
 
 def reference(crane: Crane, count: int = 4) -> np.ndarray:
     """First flexible frequencies (Hz) of the Hermite-FE Euler-Bernoulli mast."""
-    return beam_frequencies(
-        reference_sections(crane),
-        crane.material.youngs_modulus,
-        crane.material.density,
-        crane.bottom_frame.mass,
-        crane.bottom_frame.spring_stiffness,
-        reference_point_masses(crane),
-        count=count,
-    )
+    return reference_frequencies(crane, count)
 
 
 def refined(factor: int) -> list[int]:
@@ -134,12 +125,7 @@ def test_first_mode_shape_matches_continuum(paper_crane):
     crane = paper_crane.with_load_position(22.0)
     z = np.linspace(0, 45, 19)
     _, ref_shape, _ = beam_mode_shape(
-        reference_sections(crane),
-        2.1e11,
-        7850.0,
-        2418.0,
-        1e9,
-        reference_point_masses(crane),
+        *crane_arguments(crane),
         mode=1,
         heights=z,
     )

@@ -18,3 +18,25 @@ def reference_point_masses(crane: Crane) -> list[tuple[float, float]]:
         (lc.position, lc.total_mass),
         (crane.height, crane.top_guide_frame.mass),
     ]
+
+
+def crane_arguments(crane: Crane) -> tuple:
+    """Positional arguments (sections, E, rho, frame mass, S_b, point masses) of the
+    reference functions ``beam_frequencies`` and ``beam_mode_shape``."""
+    return (
+        reference_sections(crane),
+        crane.material.youngs_modulus,
+        crane.material.density,
+        crane.bottom_frame.mass,
+        crane.bottom_frame.spring_stiffness,
+        reference_point_masses(crane),
+    )
+
+
+def reference_frequencies(crane: Crane, count: int = 4, elements_per_metre: float = 4.0):
+    """First ``count`` flexible frequencies (Hz) of the continuum reference of ``crane``."""
+    from reference.beam_fe import beam_frequencies
+
+    return beam_frequencies(
+        *crane_arguments(crane), count=count, elements_per_metre=elements_per_metre
+    )
