@@ -1,0 +1,432 @@
+"""State-space realisation of the damped crane model (section 4, equations 24-25).
+
+The damped equation of motion (equation 17)
+
+    M q̈ + D q̇ + S q = F_u u + Σ_i F_{d,i} d_i
+
+with the control input u (tractive force on the bottom frame, q_1) and
+optional disturbance inputs d_i (horizontal forces at chosen heights h_i, with
+generalised forces F_{d,i} = L(h_i)ᵀ, L the displacement operator) is written
+in the first-order form of equation (24),
+
+    ẋ = A x + B_1 d + B_2 u,
+    z = C_1 x,                      (performance: mast inclinations)
+    y = C_2 x,                      (measurement: crane position and velocity)
+
+with D_11 = D_12 = D_21 = 0.  Two equivalent state vectors are offered:
+
+``coordinates="physical"``
+    x = [q̇; q] (equation 25), A = [[-M⁻¹D, -M⁻¹S], [I, 0]].  M is inverted
+    through its Cholesky factor (it is not diagonal when rotary inertia is
+    on).  This form uses the stiffness matrix S, which is poorly conditioned
+    for fine discretisations; use it for coarse-to-moderate models
+    (N_d up to about 100; the paper's crane has N_d = 48).  Its entries
+    reach ‖A‖ ≈ α_max², so any evaluation of it (e.g. python-control's
+    frequency response) carries a relative error of about eps·‖A‖ / ω² at
+    angular frequency ω: for the paper's crane (‖A‖₁ ≈ 1.7e11 1/s²) about
+    1e-4 at 0.03 Hz and 1e-9 above 10 Hz.
+
+``coordinates="modal"``
+    x = [ṗ; p] with q = Ψ p (equation 15) and the decoupled modal equations
+    p̈_j + c_j ṗ_j + α_j² p_j = ψ_jᵀ F (equations 19-20), c_j = 2 ζ_j α_j.
+    A = [[-diag(c), -diag(α²)], [I, 0]] is built from the
+    :class:`~stackercrane.modal.Modes` (computed by the well-conditioned SVD
+    formulation), so this is the well-conditioned realisation for fine models
+    and the one to use for control design and model reduction; its frequency
+    response agrees with the modal sum of equation (23) to rounding.  It can also
+    hold only some of the modes (``modes=model.modes(count)``), which is modal
+    truncation without static correction.
+
+Outputs
+-------
+The performance outputs are the mast inclinations at any list of heights:
+the horizontal displacement at the height minus that of the mast foot, read
+along the rigid elements (so any height on the mast works, not only nodes),
+in m.  The measurement outputs are the crane (bottom-frame) position q_1 in m
+and its velocity q̇_1 in m/s.  Inputs are in N.
+
+Names
+-----
+Inputs: ``"force"`` (u), then ``"disturbance_<h>"``; outputs:
+``"inclination_<h>"`` for each height, then ``"position"`` and ``"velocity"``;
+heights are written compactly (``45``, ``22.5``).  Physical states are
+``"qdot_<i>"`` and ``"q_<i>"`` (i = 1..N_d as in the paper, q_1 the bottom
+frame); modal states are ``"pdot_<j>"`` and ``"p_<j>"`` (j = 0 the rigid
+travel mode, then the flexible modes in ascending frequency).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+
+from .damping import RayleighDamping
+from .modal import Modes
+from .validation import ParameterError, check_heights
+
+if TYPE_CHECKING:
+    import control
+    import scipy.signal
+
+    from .multibody import MultiBodyModel
+
+__all__ = [
+    "DEFAULT_HEIGHTS",
+    "CraneStateSpace",
+    "format_height",
+    "input_names",
+    "modal_io",
+    "output_names",
+    "state_space",
+]
+
+#: default heights (m) of the inclination outputs: the paper's locations L1-L3
+DEFAULT_HEIGHTS: tuple[float, ...] = (45.0, 30.0, 15.0)
+
+
+def format_height(height: float) -> str:
+    """Compact text of a height in m for signal names: ``45``, ``22.5``, ``0.125``."""
+    return np.format_float_positional(float(height), trim="-")
+
+
+def _check_output_heights(heights: object, mast_height: float) -> np.ndarray:
+    z = check_heights("heights", heights, mast_height)
+    if np.unique(z).size != z.size:
+        raise ParameterError("heights", "must not repeat a height (signal names must be unique)")
+    return z
+
+
+def _check_disturbance_heights(heights: object, mast_height: float) -> np.ndarray:
+    if isinstance(heights, Sequence | np.ndarray) and len(heights) == 0:
+        return np.zeros(0)
+    z = check_heights("disturbance_heights", heights, mast_height)
+    if np.unique(z).size != z.size:
+        raise ParameterError(
+            "disturbance_heights", "must not repeat a height (signal names must be unique)"
+        )
+    return z
+
+
+def output_names(heights: np.ndarray) -> tuple[str, ...]:
+    """Output names: ``inclination_<h>`` for each height, then ``position``, ``velocity``."""
+    return (*(f"inclination_{format_height(h)}" for h in heights), "position", "velocity")
+
+
+def input_names(disturbance_heights: np.ndarray) -> tuple[str, ...]:
+    """Input names: ``force``, then ``disturbance_<h>`` for each disturbance height."""
+    return ("force", *(f"disturbance_{format_height(h)}" for h in disturbance_heights))
+
+
+@dataclass(frozen=True)
+class ModalIO:
+    """Input and output coefficients of the modes (the numerators of equation 23).
+
+    Attributes
+    ----------
+    heights, disturbance_heights : ndarray
+        Heights of the inclination outputs and of the disturbance forces, m.
+    inputs : ndarray, shape (K, m)
+        Modal excitation ψ_jᵀ F per newton of each input (force, then
+        disturbances), in 1/sqrt(kg).
+    displacement_outputs : ndarray, shape (p_d, K)
+        Inclination rows at each height, then the crane position row, in
+        1/sqrt(kg); these outputs read the modal displacements p.
+    omega, damping : ndarray, shape (K,)
+        α_j in rad/s and c_j = 2 ζ_j α_j in 1/s.
+    """
+
+    heights: np.ndarray
+    disturbance_heights: np.ndarray
+    inputs: np.ndarray
+    displacement_outputs: np.ndarray
+    omega: np.ndarray
+    damping: np.ndarray
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the inputs."""
+        return input_names(self.disturbance_heights)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Names of the outputs (inclinations, position, velocity)."""
+        return output_names(self.heights)
+
+
+def modal_io(modes: Modes, heights: object, disturbance_heights: object = ()) -> ModalIO:
+    """Modal input/output coefficients for the given output and disturbance heights.
+
+    The generalised force of a unit horizontal force at height h is L(h)ᵀ,
+    L the displacement operator, so its modal excitation is Ψᵀ L(h)ᵀ =
+    (L(h) Ψ)ᵀ, the mode values at h; the tractive force on q_1 excites mode j
+    with ψ_j[0].
+
+    Parameters
+    ----------
+    modes : Modes
+    heights : sequence of float
+        Inclination output heights in m, within [0, mast height].
+    disturbance_heights : sequence of float
+        Heights in m of horizontal disturbance forces (may be empty).
+    """
+    if not isinstance(modes, Modes):
+        raise ParameterError("modes", "must be a Modes object (from model.modes())", modes)
+    z = _check_output_heights(heights, modes.height)
+    zd = _check_disturbance_heights(disturbance_heights, modes.height)
+    frame = modes.shapes[0]
+    inputs = np.column_stack([frame, *(modes.displacement(zd) if zd.size else [])])
+    outputs = np.vstack((modes.inclination(z), frame[None, :]))
+    return ModalIO(
+        heights=z,
+        disturbance_heights=zd,
+        inputs=inputs,
+        displacement_outputs=outputs,
+        omega=modes.omega.copy(),
+        damping=modes.modal_damping,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class CraneStateSpace:
+    """A named linear state-space model ẋ = A x + B w, v = C x + D w (equation 24).
+
+    ``w`` stacks the inputs (control input ``force`` first, then the
+    disturbances), ``v`` the outputs (performance outputs z first, then the
+    measurement outputs y).  Units: inputs in N, inclinations and position
+    in m, velocity in m/s, time in s.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        System matrices, shapes (n, n), (n, m), (p, n), (p, m).
+    state_names, input_names, output_names : tuple of str
+        One name per state, input and output.
+    performance_outputs, measurement_outputs : tuple of int
+        Output indices of z (inclinations) and y (position, velocity).
+    control_inputs, disturbance_inputs : tuple of int
+        Input indices of u (force) and d (disturbances).
+    coordinates : str
+        ``"physical"``, ``"modal"`` or ``"balanced"`` (reduced models).
+    name : str
+        A label (crane and load position).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    performance_outputs: tuple[int, ...]
+    measurement_outputs: tuple[int, ...]
+    control_inputs: tuple[int, ...]
+    disturbance_inputs: tuple[int, ...]
+    coordinates: str
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        n, m, p = self.A.shape[0], self.B.shape[1], self.C.shape[0]
+        shapes = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+        for key, shape in shapes.items():
+            if getattr(self, key).shape != shape:
+                raise ParameterError(key, f"must have shape {shape}", getattr(self, key).shape)
+        for key, size in (("state_names", n), ("input_names", m), ("output_names", p)):
+            if len(getattr(self, key)) != size:
+                raise ParameterError(key, f"needs {size} names")
+
+    @property
+    def order(self) -> int:
+        """Number of states n."""
+        return self.A.shape[0]
+
+    # ------------------------------------------------------------ eq. 24 blocks
+    @property
+    def B1(self) -> np.ndarray:
+        """Disturbance input matrix B_1 of equation (24), shape (n, m_d)."""
+        return self.B[:, list(self.disturbance_inputs)]
+
+    @property
+    def B2(self) -> np.ndarray:
+        """Control input matrix B_2 of equation (24), shape (n, 1)."""
+        return self.B[:, list(self.control_inputs)]
+
+    @property
+    def C1(self) -> np.ndarray:
+        """Performance output matrix C_1 of equation (24)."""
+        return self.C[list(self.performance_outputs)]
+
+    @property
+    def C2(self) -> np.ndarray:
+        """Measurement output matrix C_2 of equation (24)."""
+        return self.C[list(self.measurement_outputs)]
+
+    def index(self, output: str | None = None, input: str | None = None) -> int:
+        """Index of the output (or input) called ``output`` (``input``)."""
+        if (output is None) == (input is None):
+            raise ParameterError("index", "give exactly one of output= or input=")
+        names, key = (
+            (self.output_names, output) if output is not None else (self.input_names, input)
+        )
+        if key not in names:
+            kind = "output" if output is not None else "input"
+            raise ParameterError(kind, f"must be one of {list(names)}", key)
+        return names.index(key)
+
+    # ------------------------------------------------------------ exports
+    def to_control(self) -> control.StateSpace:
+        """The model as a named :class:`control.StateSpace` (python-control)."""
+        import control
+
+        return control.ss(
+            self.A,
+            self.B,
+            self.C,
+            self.D,
+            states=list(self.state_names),
+            inputs=list(self.input_names),
+            outputs=list(self.output_names),
+            name=self.name or None,
+        )
+
+    def to_scipy(self) -> scipy.signal.StateSpace:
+        """The model as a :class:`scipy.signal.StateSpace` (names are not carried)."""
+        from scipy.signal import StateSpace
+
+        return StateSpace(self.A, self.B, self.C, self.D)
+
+
+def _modal_state_space(io: ModalIO, name: str) -> CraneStateSpace:
+    K = io.omega.size
+    A = np.zeros((2 * K, 2 * K))
+    A[:K, :K] = -np.diag(io.damping)
+    A[:K, K:] = -np.diag(io.omega**2)
+    A[K:, :K] = np.eye(K)
+    B = np.vstack((io.inputs, np.zeros_like(io.inputs)))
+    pd = io.displacement_outputs.shape[0]
+    C = np.zeros((pd + 1, 2 * K))
+    C[:pd, K:] = io.displacement_outputs
+    C[pd, :K] = io.displacement_outputs[-1]  # velocity reads ṗ with the position row
+    states = (*(f"pdot_{j}" for j in range(K)), *(f"p_{j}" for j in range(K)))
+    return _named(A, B, C, states, io, "modal", name)
+
+
+def _named(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    states: tuple[str, ...],
+    io: ModalIO,
+    coordinates: str,
+    name: str,
+    D: np.ndarray | None = None,
+) -> CraneStateSpace:
+    nz = io.heights.size
+    m = B.shape[1]
+    return CraneStateSpace(
+        A=A,
+        B=B,
+        C=C,
+        D=np.zeros((C.shape[0], m)) if D is None else D,
+        state_names=states,
+        input_names=io.input_names,
+        output_names=io.output_names,
+        performance_outputs=tuple(range(nz)),
+        measurement_outputs=(nz, nz + 1),
+        control_inputs=(0,),
+        disturbance_inputs=tuple(range(1, m)),
+        coordinates=coordinates,
+        name=name,
+    )
+
+
+def model_label(model: MultiBodyModel) -> str:
+    """A label naming the crane and the lifted-load position (m)."""
+    return f"{model.crane.name}, load at {format_height(model.load_position)} m"
+
+
+def state_space(
+    model: MultiBodyModel,
+    heights: object = DEFAULT_HEIGHTS,
+    disturbance_heights: object = (),
+    coordinates: str = "physical",
+    modes: Modes | None = None,
+    damping: RayleighDamping | None = None,
+) -> CraneStateSpace:
+    """State-space realisation (equations 24-25) of the damped crane model.
+
+    Parameters
+    ----------
+    model : MultiBodyModel
+        From :meth:`stackercrane.Crane.model`.
+    heights : sequence of float
+        Heights in m of the inclination (performance) outputs, within
+        [0, mast height]; default 45, 30, 15 m (the paper's L1-L3).
+    disturbance_heights : sequence of float
+        Heights in m of horizontal disturbance forces (inputs after ``force``);
+        default none.
+    coordinates : {"physical", "modal"}
+        x = [q̇; q] (equation 25) or x = [ṗ; p] (see the module notes; the
+        modal form is the well-conditioned one for fine models).
+    modes : Modes, optional
+        Modal coordinates only: the modes to use (e.g. ``model.modes(10)`` for
+        a truncated model); default all modes of ``model``.
+    damping : RayleighDamping, optional
+        Rayleigh damping; default the crane's own (or that of ``modes``).
+
+    Returns
+    -------
+    CraneStateSpace
+        A, B, C, D in SI units (inputs N, outputs m and m/s).
+    """
+    from .multibody import MultiBodyModel
+
+    if not isinstance(model, MultiBodyModel):
+        raise ParameterError("model", "must be a MultiBodyModel (from Crane().model())", model)
+    if coordinates not in ("physical", "modal"):
+        raise ParameterError("coordinates", "must be 'physical' or 'modal'", coordinates)
+    if damping is not None and not isinstance(damping, RayleighDamping):
+        raise ParameterError("damping", "must be a RayleighDamping", damping)
+    name = model_label(model)
+    if coordinates == "modal":
+        if modes is None:
+            modes = model.modes(damping=damping)
+        elif not isinstance(modes, Modes):
+            raise ParameterError("modes", "must be a Modes object (from model.modes())", modes)
+        else:
+            if modes.shapes.shape[0] != model.dof or modes.height != model.height:
+                raise ParameterError("modes", "must be the modes of this model")
+            if damping is not None:
+                modes = modes.with_damping(damping)
+        return _modal_state_space(modal_io(modes, heights, disturbance_heights), name)
+
+    if modes is not None:
+        raise ParameterError(
+            "modes", "is only used with coordinates='modal' (the physical form has all N_d dof)"
+        )
+    z = _check_output_heights(heights, model.height)
+    zd = _check_disturbance_heights(disturbance_heights, model.height)
+    nd = model.dof
+    M = model.mass_matrix
+    S = model.stiffness_matrix
+    Dm = model.damping_matrix(damping)
+    F = np.column_stack(
+        [model.force_vector(None), *(model.displacement_operator(zd) if zd.size else [])]
+    )
+    chol = cho_factor(M)
+    A = np.zeros((2 * nd, 2 * nd))
+    A[:nd, :nd] = -cho_solve(chol, Dm)
+    A[:nd, nd:] = -cho_solve(chol, S)
+    A[nd:, :nd] = np.eye(nd)
+    B = np.vstack((cho_solve(chol, F), np.zeros_like(F)))
+    C = np.zeros((z.size + 2, 2 * nd))
+    C[: z.size, nd:] = model.inclination_operator(z)
+    C[z.size, nd] = 1.0  # position q_1
+    C[z.size + 1, 0] = 1.0  # velocity q̇_1
+    io = ModalIO(z, zd, np.zeros((0, F.shape[1])), np.zeros((0, 0)), np.zeros(0), np.zeros(0))
+    states = (*(f"qdot_{i + 1}" for i in range(nd)), *(f"q_{i + 1}" for i in range(nd)))
+    return _named(A, B, C, states, io, "physical", name)
