@@ -22,6 +22,8 @@ from stackercrane.report import (
 
 ELEMENTS = (1, 3, 6)  # a coarse crane (N_d = 12): quick, and eigh is exact enough on it
 
+OUTPUTS = ("inclination_45", "inclination_30", "inclination_15", "position", "velocity")
+
 #: every figure of the report (stem) with the CSV files behind it and their headers
 EXPECTED = {
     "fig3_damping_ratio": {
@@ -37,6 +39,26 @@ EXPECTED = {
     },
     "mode_shapes": {
         "mode_shapes.csv": ["height_m", "mode_1", "mode_2", "mode_3", "mode_4"],
+    },
+    "fig4a_bode_tip_inclination": {
+        "fig4a_bode_tip_inclination.csv": [
+            "frequency_hz",
+            "inclination_45_magnitude",
+            "inclination_45_magnitude_db",
+            "inclination_45_phase_deg",
+        ],
+        "fig4_frequency_response.csv": [
+            "frequency_hz",
+            *(f"{o}_{q}" for o in OUTPUTS for q in ("magnitude", "phase_deg")),
+        ],
+    },
+    "fig4b_bode_position": {
+        "fig4b_bode_position.csv": [
+            "frequency_hz",
+            "position_magnitude",
+            "position_magnitude_db",
+            "position_phase_deg",
+        ],
     },
     "frequencies_vs_load_position": {
         "frequencies_vs_load_position.csv": [
@@ -65,6 +87,7 @@ def report_dir(tmp_path_factory, crane):
         formats=("png", "svg"),
         progress=lambda i, n, label: calls.append((i, n, label)),
         sweep_points=6,
+        frequency_points=60,
     )
     return out, report, calls
 
@@ -125,12 +148,14 @@ def test_index_references_every_figure_and_the_parameters(report_dir, crane):
 
 
 def test_progress_is_reported_in_order(report_dir):
-    _, report, calls = report_dir
+    _, _, calls = report_dir
     total = calls[0][1]
     assert [c[0] for c in calls] == list(range(1, total + 1))
     assert all(c[1] == total for c in calls)
-    assert total == len(report.sections) + 1
+    assert total >= 4
     assert all(isinstance(c[2], str) and c[2] for c in calls)
+    assert calls[-1][2] == "index page"
+    assert any("Bode" in c[2] for c in calls)
 
 
 def test_modes_csv_matches_an_independent_eigensolution(report_dir, crane):
@@ -186,6 +211,40 @@ def test_sweep_csv_matches_eigh_at_every_position(report_dir, crane):
     for row in v:
         ref = _reference_omega(crane, row[0])[1:5] / (2 * np.pi)
         np.testing.assert_allclose(row[1:], ref, rtol=1e-7)
+
+
+def _direct_response(crane: Crane, f: np.ndarray) -> np.ndarray:
+    """H(j 2π f) by solving (S - ω² M + jω D) q = F at each frequency (equation 17).
+
+    Rows: inclinations at 45, 30, 15 m, crane position, velocity (m/N, m/(s·N)).
+    """
+    model = crane.model()
+    M, S, D = model.mass_matrix, model.stiffness_matrix, model.damping_matrix()
+    F = model.force_vector()
+    L = np.vstack((model.inclination_operator([45.0, 30.0, 15.0]), np.eye(model.dof)[:1]))
+    out = []
+    for w in 2 * np.pi * f:
+        q = np.linalg.solve(S - w**2 * M + 1j * w * D, F)
+        y = L @ q
+        out.append(np.append(y, 1j * w * y[-1]))
+    return np.array(out).T
+
+
+def test_bode_csvs_match_a_direct_solution(report_dir, crane):
+    out, _, _ = report_dir
+    header, v = _read_csv(out / "fig4_frequency_response.csv")
+    f = v[:, 0]
+    assert f[0] == pytest.approx(0.05) and f[-1] == pytest.approx(30.0)
+    H = _direct_response(crane, f)
+    for k, name in enumerate(OUTPUTS):
+        mag = v[:, header.index(f"{name}_magnitude")]
+        phase = np.radians(v[:, header.index(f"{name}_phase_deg")])
+        np.testing.assert_allclose(mag * np.exp(1j * phase), H[k], rtol=1e-6, atol=0)
+    _, a = _read_csv(out / "fig4a_bode_tip_inclination.csv")
+    np.testing.assert_allclose(a[:, 1], np.abs(H[0]), rtol=1e-6)
+    np.testing.assert_allclose(a[:, 2], 20 * np.log10(np.abs(H[0])), rtol=1e-6)
+    _, b = _read_csv(out / "fig4b_bode_position.csv")
+    np.testing.assert_allclose(b[:, 1], np.abs(H[3]), rtol=1e-6)
 
 
 def test_load_position_sweep_validates(crane):

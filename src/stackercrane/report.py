@@ -384,6 +384,86 @@ def _sweep_section(w: _Writer, crane: Crane, points: int) -> ReportSection:
     )
 
 
+def paper_heights(crane: Crane) -> tuple[float, float, float]:
+    """Heights in m of the paper's locations L1-L3: the mast tip, 2/3 and 1/3 of it.
+
+    For the paper's 45 m mast these are 45, 30 and 15 m ("location L1 at the
+    mast tip, L2 at approximately 30 m, L3 at approximately 15 m", section 5).
+    """
+    h = crane.height
+    return (h, 2.0 * h / 3.0, h / 3.0)
+
+
+def _bode_sections(
+    w: _Writer, crane: Crane, modes: Modes, points: int
+) -> tuple[ReportSection, ReportSection]:
+    from .frequency import frequency_response
+    from .plotting.frequency import bode_figure
+
+    lo, hi = 0.05, 30.0
+    f = np.geomspace(lo, hi, points)
+    heights = paper_heights(crane)
+    label = _crane_label(crane)
+    response = frequency_response(modes, f, heights=heights, label=label)
+    tip = response.output_names[0]
+    full = w.csv("fig4_frequency_response.csv", response.csv_text())
+
+    def channel_csv(name: str, output: str) -> Path:
+        i = response.output_index(output)
+        return w.csv(
+            name,
+            csv_text(
+                (
+                    "frequency_hz",
+                    f"{output}_magnitude",
+                    f"{output}_magnitude_db",
+                    f"{output}_phase_deg",
+                ),
+                (
+                    f,
+                    response.magnitude[i, 0],
+                    response.magnitude_db[i, 0],
+                    response.phase_deg[i, 0],
+                ),
+            ),
+        )
+
+    fig_a = bode_figure(
+        response,
+        outputs=[tip],
+        title=f"Figure 4(a): tractive force F \u2192 mast-tip inclination ({heights[0]:g} m)\n"
+        + label,
+    )
+    a = ReportSection(
+        "fig4a",
+        "Figure 4(a): Bode diagram, tractive force to mast-tip inclination",
+        f"Frequency response from the tractive force on the bottom frame to the inclination of "
+        f"the mast tip ({heights[0]:g} m; displacement at the tip minus that of the mast foot), "
+        f"in dB re 1 m/N, by the modal sum of equation (23) over all {modes.count} modes with "
+        "Rayleigh damping. Dotted lines: natural frequencies. The inclination stays finite at "
+        "low frequency (the crane travels rigidly); "
+        "fig4_frequency_response.csv also has L2, L3 and the velocity.",
+        w.figure(fig_a, "fig4a_bode_tip_inclination"),
+        (channel_csv("fig4a_bode_tip_inclination.csv", tip), full),
+    )
+    fig_b = bode_figure(
+        response,
+        outputs=["position"],
+        title="Figure 4(b): tractive force F \u2192 crane position $q_1$\n" + label,
+    )
+    b = ReportSection(
+        "fig4b",
+        "Figure 4(b): Bode diagram, tractive force to crane position",
+        "Frequency response from the tractive force to the crane (bottom-frame) position q_1 in "
+        "dB re 1 m/N (equation 23). At low frequency the rigid travel mode dominates: "
+        "1/(m_total s\u00b2), a slope of -40 dB/decade and -180\u00b0 phase; the mast "
+        "modes appear as resonance/anti-resonance pairs.",
+        w.figure(fig_b, "fig4b_bode_position"),
+        (channel_csv("fig4b_bode_position.csv", "position"), full),
+    )
+    return a, b
+
+
 # ------------------------------------------------------------------- index page
 _CSS = """
 body { font-family: sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
@@ -510,6 +590,7 @@ def generate_report(
     progress: ProgressCallback | None = None,
     *,
     sweep_points: int = 45,
+    frequency_points: int = 1500,
     dpi: int = 130,
 ) -> Report:
     """Regenerate every analysis of the paper for ``crane`` into ``out_dir``.
@@ -532,6 +613,8 @@ def generate_report(
         ``progress(step, total, label)`` called before each step (1-based).
     sweep_points : int
         Number of load positions of the frequency sweep (>= 2).
+    frequency_points : int
+        Number of log-spaced frequencies of the Bode diagrams, 0.05-30 Hz (>= 2).
     dpi : int
         Resolution of the PNG figures in dots per inch.
 
@@ -543,6 +626,7 @@ def generate_report(
         raise ParameterError("crane", "must be a Crane", crane)
     fmts = _check_formats(formats)
     points = check_integer("sweep_points", sweep_points, 2)
+    n_freq = check_integer("frequency_points", frequency_points, 2)
     dpi = check_integer("dpi", dpi, 10)
     if progress is not None and not callable(progress):
         raise ParameterError("progress", "must be callable as progress(step, total, label)")
@@ -553,20 +637,22 @@ def generate_report(
     model = crane.model()
     modes = model.modes()
 
-    steps: list[tuple[str, Callable[[], ReportSection]]] = [
+    steps: list[tuple[str, Callable[[], ReportSection | tuple[ReportSection, ...]]]] = [
         ("Figure 3: damping ratio vs natural frequency", lambda: _damping_section(w, crane, modes)),
         ("mode shapes", lambda: _mode_shape_section(w, crane, modes)),
         (
             "natural frequencies vs load position",
             lambda: _sweep_section(w, crane, points),
         ),
+        ("Figure 4: Bode diagrams", lambda: _bode_sections(w, crane, modes, n_freq)),
     ]
     total = len(steps) + 1
     sections: list[ReportSection] = []
     for i, (label, step) in enumerate(steps, start=1):
         if progress is not None:
             progress(i, total, label)
-        sections.append(step())
+        result = step()
+        sections.extend(result if isinstance(result, tuple) else (result,))
     if progress is not None:
         progress(total, total, "index page")
     toml = atomic_write_text(out / "crane.toml", crane.to_toml())
