@@ -352,3 +352,40 @@ def test_cli_bad_format(tmp_path, capsys):
     assert status == 2
     assert len(captured.err.strip().splitlines()) == 1
     assert "--format" in captured.err
+
+
+# ------------------------------------------------------- simulation figures (Figures 5-7)
+def test_time_response_figure_panels_and_units():
+    from stackercrane.plotting.simulation import plot_time_response
+
+    t = np.linspace(0.0, 4.0, 81)
+    force = np.where(t < 1.0, 2000.0, 0.0)  # N
+    x, v = 0.1 * t**2, 0.2 * t
+    z = np.vstack((1e-3 * np.sin(t), 5e-4 * np.sin(t)))  # m
+    fig = plot_time_response(t, force, x, v, z, ["L1: 45 m", "L2: 30 m"], title="case")
+    axes = fig.axes
+    assert len(axes) == 4
+    units = [ax.get_ylabel() for ax in axes]
+    assert "(kN)" in units[0] and "(m)" in units[1] and "(m/s)" in units[2]
+    assert "(mm)" in units[3]
+    assert "(s)" in axes[3].get_xlabel()
+    np.testing.assert_allclose(axes[0].get_lines()[0].get_ydata(), force / 1e3)
+    curves = [line for line in axes[3].get_lines() if line.get_label().startswith("L")]
+    np.testing.assert_allclose(curves[0].get_ydata(), 1e3 * z[0])
+    assert [t.get_text() for t in axes[3].get_legend().get_texts()] == ["L1: 45 m", "L2: 30 m"]
+
+
+def test_time_response_figure_several_runs_and_bad_input():
+    from stackercrane.plotting.simulation import plot_time_response
+
+    t = np.linspace(0.0, 1.0, 11)
+    x = np.vstack((t, 2 * t))
+    z = np.vstack((t, t))
+    fig = plot_time_response(t, t, x, x, z, ["a", "b"], run_labels=["h1", "h2"])
+    assert [t.get_text() for t in fig.axes[1].get_legend().get_texts()] == ["h1", "h2"]
+    with pytest.raises(ParameterError, match="run_labels"):
+        plot_time_response(t, t, x, x, z, ["a", "b"])
+    with pytest.raises(ParameterError, match="labels"):
+        plot_time_response(t, t, t, t, z, ["a"])
+    with pytest.raises(ParameterError, match="position"):
+        plot_time_response(t, t, t[:5], t, z, ["a", "b"])
