@@ -14,6 +14,7 @@ Examples
 np.float64(0.0)
 """
 
+from .cases import Case, paper_case
 from .damping import RayleighDamping, RayleighFit, fit_rayleigh
 from .modal import Modes
 from .multibody import MultiBodyModel
@@ -27,12 +28,14 @@ from .parameters import (
     Material,
     TopGuideFrame,
 )
+from .simulation import SimulationResult, simulate
 from .validation import ParameterError
 
 __version__ = "0.1.0"
 
 __all__ = [
     "BottomFrame",
+    "Case",
     "Crane",
     "DampingSpec",
     "HoistUnit",
@@ -44,6 +47,9 @@ __all__ = [
     "ParameterError",
     "RayleighDamping",
     "RayleighFit",
+    "SimulationResult",
     "TopGuideFrame",
     "fit_rayleigh",
+    "paper_case",
+    "simulate",
 ]

@@ -59,6 +59,7 @@ from .validation import ParameterError, check_heights
 if TYPE_CHECKING:
     from .damping import RayleighDamping
     from .modal import Modes
+    from .simulation import SimulationResult
 
 __all__ = ["MultiBodyModel", "build_model"]
 
@@ -294,6 +295,26 @@ class MultiBodyModel:
         """Damping matrix D in N*s/m (equation 18), shape (N_d, N_d)."""
         damping = self.damping() if damping is None else damping
         return damping.matrix(self.mass_matrix, self.stiffness_matrix)
+
+    def simulate(self, time: object, force: object, **options: object) -> SimulationResult:
+        """Time response to a tractive force on q_1 by modal superposition (eq. 15).
+
+        Delegates to :func:`stackercrane.simulation.simulate` (see there for
+        ``heights``, ``modes``, ``damping``, initial state and ``modal``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from stackercrane import Crane
+        >>> model = Crane().model()
+        >>> t = np.linspace(0.0, 10.0, 1001)
+        >>> result = model.simulate(t, np.full(t.size, 2.0e4), heights=[45, 30, 15])
+        >>> result.output_names
+        ('inclination_45', 'inclination_30', 'inclination_15')
+        """
+        from .simulation import simulate
+
+        return simulate(self, time, force, **options)
 
 
 # ----------------------------------------------------------------- building

@@ -1,0 +1,620 @@
+"""Time simulation by modal superposition (sections 3-5 of Hajdu & Gáspár).
+
+The damped model M q̈ + D q̇ + S q = F e_1 u(t) (equation 17, tractive force
+u on q_1) decouples with q = Ψ p (equations 12 and 15) into the modal
+equations (16), (19)-(20)
+
+    p̈_j + c_j ṗ_j + α_j² p_j = b_j u(t),    c_j = 2 ζ_j α_j = a + b α_j²,
+    b_j = ψ_j[0],
+
+which are solved one by one and superposed (equation 15).
+
+Exact discretisation
+--------------------
+The force samples are joined by straight lines (first-order hold, FOH), and
+every mode is integrated *exactly* for that input over each step h:
+
+* Each flexible mode is written in its eigen-coordinates y = V⁻¹ [p, ṗ],
+  V = [[1, 1], [λ₁, λ₂]], with λ₁,₂ the roots of s² + c s + α² (a complex
+  pair when underdamped, two real roots when overdamped -- stiffness-
+  proportional Rayleigh damping makes the high modes overdamped).  A scalar
+  equation ẏ = λ y + β u then has the exact FOH recursion
+
+      y_{k+1} = e^{z} y_k + β h [(φ₁ - φ₂)(z) u_k + φ₂(z) u_{k+1}],   z = λ h,
+
+  with φ₁(z) = (e^z - 1)/z, φ₂(z) = (e^z - 1 - z)/z², evaluated by Taylor
+  series for |z| < 1 and by cancellation-free closed forms otherwise
+  (φ₁ - φ₂ = ((z - 1) e^z + 1)/z², which stays accurate for the very large
+  negative z of stiff overdamped modes).  The roots are computed without
+  cancellation (the slow overdamped root as α²/λ_fast).
+* The rigid travel mode (α₀ = 0) is integrated exactly as a double
+  integrator, or with the literal Rayleigh drag c₀ = a when the damping is
+  ``rigid_body=True``: its velocity follows the scalar recursion above with
+  z = -c₀ h and its position the exact integral of the velocity over the
+  step (φ₃ terms).
+* Modes whose two roots nearly coincide (critical damping, where V is
+  ill-conditioned: |λ₁ - λ₂| < 0.5 |λ|) are discretised with
+  :func:`scipy.linalg.expm` of the FOH-augmented 4x4 matrix in the scaled
+  coordinates [α p, ṗ] and run in the (unitary) Schur basis of the
+  transition matrix.
+
+The recursions are linear recurrences over the samples.  States that decay
+slowly are run with :func:`scipy.signal.lfilter` (a compiled first-order
+recursion per state).  States that decay within at most 4096 steps
+(|e^z|^m < 1e-20) are summed, per output, into one exact impulse response
+(their closed-form powers) applied by FFT convolution; the tail left out is
+below 1e-20 of each state's gain.  Cost per time step is therefore linear in
+the number of modes kept.  The fast path needs a **uniform time step**;
+a non-uniform time vector is refused with a clear error (resample the force
+with :func:`stackercrane.forces.piecewise_linear` or
+:meth:`stackercrane.forces.ForceProfile.sample`).
+
+Outputs (all exact at the samples)
+----------------------------------
+crane position q_1, velocity q̇_1 and acceleration q̈_1 = Σ ψ_j[0] p̈_j with
+p̈_j = b_j u - c_j ṗ_j - α_j² p_j; mast inclination (displacement at a height
+minus that of the mast foot, section 4) at any list of heights; optionally
+the modal coordinates p_j and ṗ_j.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.linalg import expm, schur
+from scipy.signal import fftconvolve, lfilter
+
+from .damping import RayleighDamping
+from .files import atomic_write
+from .forces import check_force_samples, uniform_step
+from .modal import Modes
+from .validation import ParameterError, check_bool, check_heights, check_integer
+
+if TYPE_CHECKING:
+    from .multibody import MultiBodyModel
+
+__all__ = ["SimulationResult", "foh_first_order", "height_label", "simulate"]
+
+#: states decaying to below this fraction within the FIR length go to the FIR path
+_FIR_TOLERANCE = 1e-20
+#: longest combined impulse response used for the fast-decaying states (samples)
+_FIR_MAX = 4096
+#: relative root separation below which a mode is treated as near-critical
+_NEAR_CRITICAL = 0.5
+_SERIES_TERMS = 22
+
+
+# ------------------------------------------------------------------ φ-functions
+def _series(z: np.ndarray, coefficients: np.ndarray) -> np.ndarray:
+    """Σ coefficients[n] z^n by Horner's rule (vectorised, real or complex)."""
+    out = np.full_like(z, coefficients[-1])
+    for c in coefficients[-2::-1]:
+        out = out * z + c
+    return out
+
+
+def _coefficients(kind: str) -> np.ndarray:
+    n = np.arange(_SERIES_TERMS, dtype=np.float64)
+    fact = np.array([math.factorial(int(k)) for k in range(_SERIES_TERMS + 4)], dtype=float)
+    if kind == "phi1":
+        return 1.0 / fact[1 : _SERIES_TERMS + 1]
+    if kind == "phi2":
+        return 1.0 / fact[2 : _SERIES_TERMS + 2]
+    if kind == "phi3":
+        return 1.0 / fact[3 : _SERIES_TERMS + 3]
+    if kind == "phi1-phi2":
+        return (n + 1.0) / fact[2 : _SERIES_TERMS + 2]
+    if kind == "phi2-phi3":
+        return (n + 2.0) / fact[3 : _SERIES_TERMS + 3]
+    raise AssertionError(kind)
+
+
+_COEF = {k: _coefficients(k) for k in ("phi1", "phi2", "phi3", "phi1-phi2", "phi2-phi3")}
+
+
+def _phi(z: np.ndarray, kind: str) -> np.ndarray:
+    """φ-functions of the exponential (see module notes), accurate for every z.
+
+    |z| < 1: Taylor series; otherwise closed forms free of cancellation for
+    Re z << 0.
+    """
+    z = np.asarray(z)
+    small = np.abs(z) < 1.0
+    out = np.empty_like(z)
+    if np.any(small):
+        out[small] = _series(z[small], _COEF[kind])
+    big = ~small
+    if np.any(big):
+        w = z[big]
+        e = np.exp(w)
+        if kind == "phi1":
+            out[big] = (e - 1.0) / w
+        elif kind == "phi2":
+            out[big] = (e - 1.0 - w) / w**2
+        elif kind == "phi3":
+            out[big] = (e - 1.0 - w - 0.5 * w**2) / w**3
+        elif kind == "phi1-phi2":
+            out[big] = ((w - 1.0) * e + 1.0) / w**2
+        else:  # phi2-phi3
+            out[big] = ((w - 1.0) * e + 1.0 - 0.5 * w**2) / w**3
+    return out
+
+
+def foh_first_order(lam: object, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact FOH recursion of ẏ = λ y + u for each λ (vectorised).
+
+    y_{k+1} = μ y_k + w₀ u_k + w₁ u_{k+1} when u is linear between the samples.
+
+    Parameters
+    ----------
+    lam : array_like (real or complex)
+        Continuous-time eigenvalues λ in 1/s (Re λ <= 0 expected).
+    h : float
+        Time step in s.
+
+    Returns
+    -------
+    mu, w0, w1 : ndarray
+        μ = e^{λh} (dimensionless), w₀ = h (φ₁ - φ₂)(λh), w₁ = h φ₂(λh) (s).
+    """
+    z = np.asarray(lam) * h
+    return np.exp(z), h * _phi(z, "phi1-phi2"), h * _phi(z, "phi2")
+
+
+# ------------------------------------------------------------------ result
+def height_label(height: float) -> str:
+    """Column label of the inclination at ``height`` (m): ``inclination_45``."""
+    return f"inclination_{float(height):g}"
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Time response of the crane to a tractive force (all SI units).
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        Sample times in s (uniform).
+    force : ndarray, shape (n,)
+        Tractive force on the bottom frame in N (linear between samples).
+    position : ndarray, shape (n,)
+        Crane (bottom-frame) position q_1 in m.
+    velocity : ndarray, shape (n,)
+        Crane velocity q̇_1 in m/s.
+    acceleration : ndarray, shape (n,)
+        Crane acceleration q̈_1 in m/s² (exact at the samples).
+    inclination : ndarray, shape (k, n)
+        Mast inclination in m at each of ``heights``: horizontal displacement
+        at the height minus that of the mast foot.
+    heights : ndarray, shape (k,)
+        Heights of the inclination outputs in m.
+    load_position : float
+        Lifted-load position h_h of the model in m.
+    mode_count : int
+        Modes kept, the rigid travel mode included.
+    modal : ndarray, shape (K, n), optional
+        Modal coordinates p_j in m·sqrt(kg) (``modal=True`` only).
+    modal_velocity : ndarray, shape (K, n), optional
+        Modal velocities ṗ_j in m·sqrt(kg)/s (``modal=True`` only).
+    """
+
+    time: np.ndarray
+    force: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    inclination: np.ndarray
+    heights: np.ndarray
+    load_position: float
+    mode_count: int
+    modal: np.ndarray | None = None
+    modal_velocity: np.ndarray | None = None
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Names of the inclination outputs, e.g. ``("inclination_45", ...)``."""
+        return tuple(height_label(h) for h in self.heights)
+
+    @property
+    def column_names(self) -> tuple[str, ...]:
+        """CSV column names: time, force, position, velocity, acceleration, inclinations."""
+        return ("time", "force", "position", "velocity", "acceleration", *self.output_names)
+
+    @property
+    def step(self) -> float:
+        """Time step h in s."""
+        return float((self.time[-1] - self.time[0]) / (self.time.size - 1))
+
+    def column(self, name: str) -> np.ndarray:
+        """The time series called ``name`` (one of :attr:`column_names`), SI units."""
+        simple = {
+            "time": self.time,
+            "force": self.force,
+            "position": self.position,
+            "velocity": self.velocity,
+            "acceleration": self.acceleration,
+        }
+        if name in simple:
+            return simple[name]
+        names = self.output_names
+        if name in names:
+            return self.inclination[names.index(name)]
+        raise ParameterError("name", f"must be one of {', '.join(self.column_names)}", name)
+
+    def table(self) -> np.ndarray:
+        """All columns as an array of shape (n, 5 + k), in :attr:`column_names` order."""
+        return np.column_stack([self.column(c) for c in self.column_names])
+
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write the columns to a CSV file (header line, 17 significant digits), atomically."""
+        header = ",".join(self.column_names)
+        data = self.table()
+
+        def writer(tmp: Path) -> None:
+            np.savetxt(tmp, data, fmt="%.17g", delimiter=",", header=header, comments="")
+
+        return atomic_write(path, writer)
+
+
+# ------------------------------------------------------------------ simulation
+def _check_state(name: str, value: object, nd: int) -> np.ndarray:
+    if value is None:
+        return np.zeros(nd)
+    arr = np.asarray(value, dtype=np.float64) if not isinstance(value, str) else None
+    if arr is None or arr.shape != (nd,) or not np.all(np.isfinite(arr)):
+        raise ParameterError(name, f"must be {nd} finite values (one per generalised coordinate)")
+    return arr
+
+
+def _select_modes(model: MultiBodyModel, modes: object, damping: RayleighDamping | None) -> Modes:
+    if damping is not None and not isinstance(damping, RayleighDamping):
+        raise ParameterError("damping", "must be a RayleighDamping or None", damping)
+    if isinstance(modes, Modes):
+        if modes.shapes.shape[0] != model.dof:
+            raise ParameterError("modes", f"must belong to a model with N_d = {model.dof}")
+        return modes if damping is None else modes.with_damping(damping)
+    if modes is None:
+        return model.modes(None, damping)
+    count = check_integer("modes", modes, 1)
+    if count > model.dof:
+        raise ParameterError("modes", f"must be <= N_d = {model.dof} (rigid mode included)", count)
+    return model.modes(count, damping)
+
+
+def _roots(alpha: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Roots λ₁, λ₂ of s² + c s + α² (α > 0) without cancellation, and separation.
+
+    Returns λ₁ (slow / upper half plane), λ₂ (fast / conjugate), and
+    |λ₁ - λ₂| / max |λ|.
+    """
+    sigma = 0.5 * c
+    under = sigma < alpha
+    lam1 = np.empty(alpha.size, dtype=complex)
+    lam2 = np.empty(alpha.size, dtype=complex)
+    sep = np.empty(alpha.size)
+    wd = np.sqrt((alpha[under] - sigma[under]) * (alpha[under] + sigma[under]))
+    lam1[under] = -sigma[under] + 1j * wd
+    lam2[under] = -sigma[under] - 1j * wd
+    sep[under] = 2.0 * wd / alpha[under]
+    o = ~under
+    root = np.sqrt((sigma[o] - alpha[o]) * (sigma[o] + alpha[o]))
+    fast = -(sigma[o] + root)
+    lam2[o] = fast
+    lam1[o] = alpha[o] ** 2 / fast
+    sep[o] = 2.0 * root / np.abs(fast)
+    return lam1, lam2, sep
+
+
+@dataclass
+class _States:
+    """First-order states of the diagonalised flexible modes (internal)."""
+
+    lam: np.ndarray  # continuous eigenvalue (complex)
+    mu: np.ndarray  # e^{λh}
+    g0: np.ndarray  # weight of u_k
+    g1: np.ndarray  # weight of u_{k+1}
+    y0: np.ndarray  # initial value
+    mode: np.ndarray  # index of the mode (into the kept modes)
+    weight: np.ndarray  # 2 for the upper state of a complex pair, else 1
+    real: np.ndarray  # True if λ is real (real arithmetic possible)
+
+
+def _diagonal_states(
+    idx: np.ndarray,
+    lam1: np.ndarray,
+    lam2: np.ndarray,
+    b: np.ndarray,
+    p0: np.ndarray,
+    v0: np.ndarray,
+    h: float,
+) -> _States:
+    """States y = V⁻¹ [p, ṗ] of the modes ``idx`` (distinct roots)."""
+    l1, l2 = lam1[idx], lam2[idx]
+    pair = np.abs(l1.imag) > 0.0
+    d = l2 - l1
+    beta1, beta2 = -b[idx] / d, b[idx] / d
+    y01 = (l2 * p0[idx] - v0[idx]) / d
+    y02 = (v0[idx] - l1 * p0[idx]) / d
+    real_modes = ~pair
+    lam = np.concatenate((l1, l2[real_modes]))
+    beta = np.concatenate((beta1, beta2[real_modes]))
+    y0 = np.concatenate((y01, y02[real_modes]))
+    mode = np.concatenate((idx, idx[real_modes]))
+    weight = np.concatenate((np.where(pair, 2.0, 1.0), np.ones(int(real_modes.sum()))))
+    real = np.concatenate((real_modes, np.ones(int(real_modes.sum()), dtype=bool)))
+    mu, w0, w1 = foh_first_order(lam, h)
+    return _States(lam, mu, beta * w0, beta * w1, y0, mode, weight, real)
+
+
+def _run_state(s: _States, i: int, u: np.ndarray) -> np.ndarray:
+    """Recursion of state ``i`` over the samples (compiled, via lfilter)."""
+    if s.real[i]:
+        g1, g0, mu, y0 = s.g1[i].real, s.g0[i].real, s.mu[i].real, s.y0[i].real
+    else:
+        g1, g0, mu, y0 = s.g1[i], s.g0[i], s.mu[i], s.y0[i]
+    y, _ = lfilter(np.array([g1, g0]), np.array([1.0, -mu]), u, zi=np.array([y0 - g1 * u[0]]))
+    return y
+
+
+def _fir_outputs(s: _States, sel: np.ndarray, C: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Outputs (rows of C) from the fast-decaying states ``sel``, one impulse response each.
+
+    For each state y_k = μ^k (y₀ - w₁ u₀) + Σ_m H[m] u_{k-m} with H[0] = w₁ and
+    H[m] = w₁ μ^m + w₀ μ^{m-1}.  The responses of all states are summed per
+    output, so one FFT convolution per output serves every state.  A state
+    is followed for m samples until |μ|^m < 1e-20 (or to the end of the run).
+    """
+    n = u.size
+    out = np.zeros((C.shape[0], n))
+    if sel.size == 0:
+        return out
+    with np.errstate(divide="ignore"):
+        log_abs = np.log(np.abs(s.mu[sel]))  # -inf where μ underflowed to 0
+    need = np.full(sel.size, n)
+    decaying = log_abs < 0.0
+    need[decaying] = np.minimum(n, np.ceil(np.log(_FIR_TOLERANCE) / log_abs[decaying]) + 1)
+    need = np.maximum(need, 2)
+    # group the states by the power of two that covers their length: work ~ Σ need
+    tier = np.minimum(n, 2 ** np.ceil(np.log2(need))).astype(int)
+    L = int(tier.max())
+    H = np.zeros((C.shape[0], L))
+    free = np.zeros((C.shape[0], L))
+    for Lt in np.unique(tier):
+        group = sel[tier == Lt]
+        Q = _powers(s.mu[group], int(Lt))  # (g, Lt)
+        Cg = C[:, group] * s.weight[group]
+        H[:, :Lt] += ((Cg * s.g1[group]) @ Q).real
+        H[:, 1:Lt] += ((Cg * s.g0[group]) @ Q[:, : Lt - 1]).real
+        free[:, :Lt] += ((Cg * (s.y0[group] - s.g1[group] * u[0])) @ Q).real
+    out += fftconvolve(u[None, :], H, axes=1)[:, :n]
+    out[:, :L] += free
+    return out
+
+
+def _powers(mu: np.ndarray, length: int) -> np.ndarray:
+    """μ^m for m = 0 .. length-1 of every state, shape (states, length).
+
+    Computed as exp(m log μ) (relative error ~ m |log μ| eps); exactly 0 for
+    m >= 1 where μ underflowed to 0.
+    """
+    m = np.arange(length)
+    zero = mu == 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logmu = np.log(np.where(zero, 1.0, mu).astype(complex))
+    Q = np.exp(np.outer(logmu, m))
+    Q[zero, 1:] = 0.0
+    return Q
+
+
+def simulate(
+    model: MultiBodyModel,
+    time: object,
+    force: object,
+    *,
+    heights: object = None,
+    modes: int | Modes | None = None,
+    damping: RayleighDamping | None = None,
+    initial_displacement: object = None,
+    initial_velocity: object = None,
+    modal: bool = False,
+) -> SimulationResult:
+    """Response of the crane to a tractive force on q_1 by modal superposition (eq. 15).
+
+    Parameters
+    ----------
+    model : MultiBodyModel
+        The crane model at its load position.
+    time : array_like, shape (n,)
+        Sample times in s: strictly increasing and **uniformly spaced**
+        (to 1e-9 of the step), n >= 2.
+    force : array_like, shape (n,)
+        Tractive force on the bottom frame in N at the sample times; linear
+        in between (first-order hold).
+    heights : float or sequence of float, optional
+        Heights in m on the mast where the inclination is returned
+        (default: the mast tip).
+    modes : int or Modes, optional
+        Modes kept, rigid mode included (default all N_d), or a precomputed
+        :class:`~stackercrane.modal.Modes` of this model.
+    damping : RayleighDamping, optional
+        Damping (default: the crane's own); ``RayleighDamping(0, 0)`` for none.
+    initial_displacement, initial_velocity : array_like, shape (N_d,), optional
+        Initial q (m) and q̇ (m/s); default rest.  With truncated modes the
+        initial state is projected onto the kept modes (p₀ = Ψᵀ M q₀).
+    modal : bool
+        Also return the modal coordinates p_j and ṗ_j (one recursion per mode;
+        slower and needs K x n memory).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ParameterError
+        For invalid or non-uniform time, NaN, mismatched lengths, heights off
+        the mast, or an invalid mode selection.
+    """
+    t, u = check_force_samples(time, force)
+    h = uniform_step(t)
+    if h is None:
+        raise ParameterError(
+            "time",
+            "must be uniformly spaced (the exact first-order-hold recursion uses one step h); "
+            "resample the force on a uniform grid, e.g. with stackercrane.forces.piecewise_linear",
+        )
+    z_heights = check_heights("heights", model.height if heights is None else heights, model.height)
+    labels = [height_label(x) for x in z_heights]
+    if len(set(labels)) != len(labels):
+        raise ParameterError("heights", "must be distinct", z_heights.tolist())
+    want_modal = check_bool("modal", modal)
+    md = _select_modes(model, modes, damping)
+    nd = model.dof
+    q0 = _check_state("initial_displacement", initial_displacement, nd)
+    v0 = _check_state("initial_velocity", initial_velocity, nd)
+
+    n = t.size
+    K = md.count
+    alpha = md.omega
+    c = md.modal_damping
+    b = md.shapes[0].copy()  # ψ_j[0]: modal input gain of a force on q_1
+    M = model.mass_matrix
+    p0 = md.shapes.T @ (M @ q0)
+    pd0 = md.shapes.T @ (M @ v0)
+    W = md.inclination(z_heights)  # (k, K)
+    k = z_heights.size
+    # output rows: position, velocity, acceleration, inclinations
+    out = np.zeros((3 + k, n))
+    P = np.zeros((K, n)) if want_modal else None
+    Pd = np.zeros((K, n)) if want_modal else None
+
+    # ---- rigid travel mode (index 0): exact double integrator / Rayleigh drag
+    c0 = float(c[0])
+    z0 = np.array([-c0 * h])
+    mu0 = float(np.exp(z0[0]))
+    w0 = h * float(_phi(z0, "phi1-phi2")[0])
+    w1 = h * float(_phi(z0, "phi2")[0])
+    vel0, _ = lfilter(
+        np.array([b[0] * w1, b[0] * w0]), np.array([1.0, -mu0]), u, zi=[pd0[0] - b[0] * w1 * u[0]]
+    )
+    inc = h * float(_phi(z0, "phi1")[0]) * vel0[:-1] + b[0] * h**2 * (
+        float(_phi(z0, "phi2-phi3")[0]) * u[:-1] + float(_phi(z0, "phi3")[0]) * u[1:]
+    )
+    pos0 = p0[0] + np.concatenate(([0.0], np.cumsum(inc)))
+    acc0 = b[0] * u - c0 * vel0
+    out[0] += b[0] * pos0
+    out[1] += b[0] * vel0
+    out[2] += b[0] * acc0
+    if want_modal:
+        P[0], Pd[0] = pos0, vel0
+
+    if K > 1:
+        flex = np.arange(1, K)
+        lam1 = np.zeros(K, dtype=complex)
+        lam2 = np.zeros(K, dtype=complex)
+        sep = np.full(K, np.inf)
+        lam1[1:], lam2[1:], sep[1:] = _roots(alpha[1:], c[1:])
+        near = flex[sep[1:] < _NEAR_CRITICAL]
+        diag = flex[sep[1:] >= _NEAR_CRITICAL]
+        if diag.size:
+            st = _diagonal_states(diag, lam1, lam2, b, p0, pd0, h)
+            # output coefficients of each state: p -> ψ0, ṗ -> ψ0 λ, p̈ -> ψ0 λ² (+ b u)
+            psi0 = b[st.mode]
+            C = np.vstack((psi0, psi0 * st.lam, psi0 * st.lam**2, W[:, st.mode])).astype(complex)
+            out[2] += float(np.sum(b[diag] * b[diag])) * u  # feedthrough b_j u of p̈_j
+            if want_modal:
+                slow = np.arange(st.lam.size)
+                fast = np.zeros(0, dtype=int)
+            elif n <= _FIR_MAX:
+                slow = np.zeros(0, dtype=int)
+                fast = np.arange(st.lam.size)
+            else:
+                with np.errstate(divide="ignore"):
+                    log_abs = np.log(np.abs(st.mu))
+                decays = log_abs * _FIR_MAX < np.log(_FIR_TOLERANCE)
+                fast = np.flatnonzero(decays)
+                slow = np.flatnonzero(~decays)
+            for i in slow:
+                y = _run_state(st, int(i), u)
+                wy = st.weight[i] * y
+                out += (C[:, i : i + 1] * wy[None, :]).real
+                if want_modal:
+                    j = st.mode[i]
+                    P[j] += wy.real
+                    Pd[j] += (st.lam[i] * wy).real
+            if fast.size:
+                out += _fir_outputs(st, fast, C, u)
+        for j in near:
+            pj, vj = _near_critical_mode(alpha[j], c[j], b[j], p0[j], pd0[j], h, u)
+            aj = b[j] * u - c[j] * vj - alpha[j] ** 2 * pj
+            out[0] += b[j] * pj
+            out[1] += b[j] * vj
+            out[2] += b[j] * aj
+            out[3:] += W[:, j : j + 1] * pj[None, :]
+            if want_modal:
+                P[j], Pd[j] = pj, vj
+
+    return SimulationResult(
+        time=t,
+        force=u,
+        position=out[0],
+        velocity=out[1],
+        acceleration=out[2],
+        inclination=out[3:],
+        heights=z_heights,
+        load_position=float(model.load_position),
+        mode_count=K,
+        modal=P,
+        modal_velocity=Pd,
+    )
+
+
+def _near_critical_mode(
+    alpha: float, c: float, b: float, p0: float, v0: float, h: float, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """p and ṗ of one (nearly) critically damped mode: expm FOH + Schur recursion.
+
+    Scaled state s = [α p, ṗ], ṡ = Ã s + [0, b] u, Ã = [[0, α], [-α, -c]]
+    (norm ~ |λ|, well conditioned).  exp of [[Ã h, B̃ h, 0], [0, 0, 1], [0, 0, 0]]
+    gives Φ, J = ∫₀ʰ e^{Ãσ} B̃ dσ and Γ₁ = ∫₀ʰ (1 - σ/h) e^{Ãσ} B̃ dσ; Γ₀ = J - Γ₁.
+    """
+    N = np.zeros((4, 4))
+    N[0, 1] = alpha * h
+    N[1, 0] = -alpha * h
+    N[1, 1] = -c * h
+    N[1, 2] = b * h
+    N[2, 3] = 1.0
+    E = expm(N)
+    Phi = E[:2, :2]
+    G1 = E[:2, 3]
+    G0 = E[:2, 2] - G1
+    T, Z = schur(Phi, output="complex")
+    e0 = Z.conj().T @ G0
+    e1 = Z.conj().T @ G1
+    w_init = Z.conj().T @ np.array([alpha * p0, v0])
+    w2, _ = lfilter(
+        np.array([e1[1], e0[1]]),
+        np.array([1.0, -T[1, 1]]),
+        u.astype(complex),
+        zi=np.array([w_init[1] - e1[1] * u[0]]),
+    )
+    r = np.empty(u.size, dtype=complex)
+    r[0] = w_init[0]
+    r[1:] = T[0, 1] * w2[:-1] + e0[0] * u[:-1] + e1[0] * u[1:]
+    w1 = lfilter(np.array([1.0]), np.array([1.0, -T[0, 0]]), r)
+    s0 = (Z[0, 0] * w1 + Z[0, 1] * w2).real
+    s1 = (Z[1, 0] * w1 + Z[1, 1] * w2).real
+    return s0 / alpha, s1
+
+
+def simulate_many(
+    models: Sequence[MultiBodyModel], time: object, force: object, **kwargs: object
+) -> tuple[SimulationResult, ...]:
+    """:func:`simulate` for several models (e.g. load positions) with the same input."""
+    return tuple(simulate(m, time, force, **kwargs) for m in models)
