@@ -67,8 +67,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.fft import irfft, next_fast_len, rfft
 from scipy.linalg import expm, schur
-from scipy.signal import fftconvolve, lfilter
+from scipy.signal import lfilter
 
 from .damping import RayleighDamping
 from .files import atomic_write
@@ -79,7 +80,14 @@ from .validation import ParameterError, check_bool, check_heights, check_integer
 if TYPE_CHECKING:
     from .multibody import MultiBodyModel
 
-__all__ = ["SimulationResult", "foh_first_order", "height_label", "simulate"]
+__all__ = [
+    "SimulationResult",
+    "foh_first_order",
+    "height_label",
+    "simulate",
+    "simulate_many",
+    "write_results_csv",
+]
 
 #: states decaying to below this fraction within the FIR length go to the FIR path
 _FIR_TOLERANCE = 1e-20
@@ -252,14 +260,8 @@ class SimulationResult:
         return np.column_stack([self.column(c) for c in self.column_names])
 
     def to_csv(self, path: str | os.PathLike[str]) -> Path:
-        """Write the columns to a CSV file (header line, 17 significant digits), atomically."""
-        header = ",".join(self.column_names)
-        data = self.table()
-
-        def writer(tmp: Path) -> None:
-            np.savetxt(tmp, data, fmt="%.17g", delimiter=",", header=header, comments="")
-
-        return atomic_write(path, writer)
+        """Write the columns to a CSV file (header line, round-trip precision), atomically."""
+        return _write_csv(path, self.column_names, self.table())
 
 
 # ------------------------------------------------------------------ simulation
@@ -392,7 +394,8 @@ def _fir_outputs(s: _States, sel: np.ndarray, C: np.ndarray, u: np.ndarray) -> n
         H[:, :Lt] += ((Cg * s.g1[group]) @ Q).real
         H[:, 1:Lt] += ((Cg * s.g0[group]) @ Q[:, : Lt - 1]).real
         free[:, :Lt] += ((Cg * (s.y0[group] - s.g1[group] * u[0])) @ Q).real
-    out += fftconvolve(u[None, :], H, axes=1)[:, :n]
+    nfft = next_fast_len(n + L - 1, real=True)
+    out += irfft(rfft(u, nfft)[None, :] * rfft(H, nfft, axis=1), nfft, axis=1)[:, :n]
     out[:, :L] += free
     return out
 
@@ -540,14 +543,22 @@ def simulate(
                 decays = log_abs * _FIR_MAX < np.log(_FIR_TOLERANCE)
                 fast = np.flatnonzero(decays)
                 slow = np.flatnonzero(~decays)
-            for i in slow:
-                y = _run_state(st, int(i), u)
-                wy = st.weight[i] * y
-                out += (C[:, i : i + 1] * wy[None, :]).real
+            for chunk in np.array_split(slow, max(1, -(-slow.size // 16))):
+                if chunk.size == 0:
+                    continue
+                Y = np.empty((chunk.size, n), dtype=complex)
+                for r, i in enumerate(chunk):
+                    Y[r] = _run_state(st, int(i), u)
+                Cw = C[:, chunk] * st.weight[chunk]
+                # real part of Cw @ Y with two real products (no complex temporaries)
+                out += Cw.real @ Y.real
+                out -= Cw.imag @ Y.imag
                 if want_modal:
-                    j = st.mode[i]
-                    P[j] += wy.real
-                    Pd[j] += (st.lam[i] * wy).real
+                    for r, i in enumerate(chunk):
+                        j = st.mode[i]
+                        wy = st.weight[i] * Y[r]
+                        P[j] += wy.real
+                        Pd[j] += (st.lam[i] * wy).real
             if fast.size:
                 out += _fir_outputs(st, fast, C, u)
         for j in near:
@@ -611,6 +622,51 @@ def _near_critical_mode(
     s0 = (Z[0, 0] * w1 + Z[0, 1] * w2).real
     s1 = (Z[1, 0] * w1 + Z[1, 1] * w2).real
     return s0 / alpha, s1
+
+
+def write_results_csv(path: str | os.PathLike[str], results: Sequence[SimulationResult]) -> Path:
+    """Write one or several simulations with the same time and force to one CSV, atomically.
+
+    One result: the columns of :meth:`SimulationResult.to_csv` (``time``,
+    ``force``, ``position``, ``velocity``, ``acceleration``,
+    ``inclination_<height>``).  Several results (e.g. case 3, one per load
+    position h): ``time``, ``force``, then every other column once per
+    result with the suffix ``_load_<h>`` (e.g. ``inclination_45_load_22.5``).
+    Units: s, N, m, m/s, m/s², m.
+    """
+    results = tuple(results)
+    if not results or not all(isinstance(r, SimulationResult) for r in results):
+        raise ParameterError("results", "must be one or more SimulationResult")
+    if len(results) == 1:
+        return results[0].to_csv(path)
+    first = results[0]
+    for r in results[1:]:
+        if r.time.shape != first.time.shape or not (
+            np.array_equal(r.time, first.time) and np.array_equal(r.force, first.force)
+        ):
+            raise ParameterError("results", "must share the same time and force to share a file")
+    names = ["time", "force"]
+    cols = [first.time, first.force]
+    labels = [f"{r.load_position:g}" for r in results]
+    if len(set(labels)) != len(labels):
+        labels = [str(i + 1) for i in range(len(results))]
+    for r, lab in zip(results, labels, strict=True):
+        for c in r.column_names[2:]:
+            names.append(f"{c}_load_{lab}")
+            cols.append(r.column(c))
+    return _write_csv(path, names, np.column_stack(cols))
+
+
+def _write_csv(path: str | os.PathLike[str], names: Sequence[str], data: np.ndarray) -> Path:
+    """Header line and rows of shortest round-trip decimal numbers, written atomically."""
+    lines = [",".join(names)]
+    lines.extend(",".join(map(repr, row)) for row in data.tolist())
+    text = "\n".join(lines) + "\n"
+
+    def writer(tmp: Path) -> None:
+        Path(tmp).write_text(text, encoding="utf-8")
+
+    return atomic_write(path, writer)
 
 
 def simulate_many(

@@ -16,7 +16,7 @@ from ._common import ArgumentParser, run_guarded, split_argv
 __all__ = ["main"]
 
 #: sub-command modules, in the order they are listed by ``--help``
-COMMANDS = ("modes", "report", "bode")
+COMMANDS = ("modes", "report", "bode", "simulate")
 
 
 def build_parser() -> ArgumentParser:
