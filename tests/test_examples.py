@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.linalg import eigh
+from scipy.signal import lsim
 
 from stackercrane import Crane
 
@@ -33,6 +34,21 @@ def _reference_frequencies_hz(load_position: float, count: int) -> np.ndarray:
     model = Crane().model(load_position=load_position)
     lam = eigh(model.stiffness_matrix, model.mass_matrix, eigvals_only=True)
     return np.sqrt(np.abs(lam[1 : count + 1])) / (2 * np.pi)
+
+
+def _reference_peak_tip_inclination_mm() -> float:
+    """Peak |tip inclination| for the example's force, by scipy's lsim on M, D, S (eq. 17)."""
+    model = Crane().model(load_position=44.0)
+    M, S, D = model.mass_matrix, model.stiffness_matrix, model.damping_matrix()
+    nd = model.dof
+    Mi = np.linalg.inv(M)
+    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(nd), np.zeros((nd, nd))]])
+    B = np.concatenate((Mi @ model.force_vector(), np.zeros(nd)))[:, None]
+    C = np.hstack((np.zeros((1, nd)), model.inclination_operator([45.0])))
+    t = np.arange(4001) * 0.005
+    force = np.interp(t, [0.0, 2.0, 2.1, 20.0], [5000.0, 5000.0, 0.0, 0.0])
+    _, y, _ = lsim((A, B, C, np.zeros((1, 1))), force, t)
+    return 1e3 * float(np.max(np.abs(y)))
 
 
 def test_every_example_is_tested():
@@ -90,8 +106,20 @@ def test_custom_crane(tmp_path):
 
 
 def test_bode_and_simulation(tmp_path):
-    if not (EXAMPLES / "bode_and_simulation.py").exists():
-        pytest.skip("bode_and_simulation.py needs the linear-model and simulation modules")
-    out = _run("bode_and_simulation.py", str(tmp_path / "out"), cwd=tmp_path)
-    assert "resonance" in out
-    assert "peak tip inclination" in out
+    out_dir = tmp_path / "out"
+    out = _run("bode_and_simulation.py", str(out_dir), cwd=tmp_path)
+    f1 = float(re.search(r"f1 = ([\d.]+) Hz", out).group(1))
+    resonance = float(re.search(r"resonance at ([\d.]+) Hz", out).group(1))
+    f_ref = _reference_frequencies_hz(44.0, 1)[0]
+    assert f1 == pytest.approx(f_ref, abs=6e-5)
+    # a lightly damped (ζ ≈ 2.3 %) resonance peak lies within 0.1 % of the natural frequency
+    assert resonance == pytest.approx(f_ref, rel=2e-3)
+    # momentum balance: 5 kN for 2 s, released over 0.1 s -> 10250 N s
+    mean_v = float(re.search(r"last 10 s ([\d.]+) m/s", out).group(1))
+    assert mean_v == pytest.approx(10250.0 / Crane().total_mass, rel=2e-3)
+    peak = float(re.search(r"peak tip inclination ([\d.]+) mm", out).group(1))
+    assert peak == pytest.approx(_reference_peak_tip_inclination_mm(), abs=0.06)
+    names = sorted(p.name for p in out_dir.iterdir())
+    assert names == ["bode.csv", "bode_tip.png", "simulation.csv", "simulation.png"]
+    assert all((out_dir / n).stat().st_size > 0 for n in names)
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]

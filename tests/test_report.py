@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 from scipy.linalg import eigh
+from scipy.signal import lsim
 
 from stackercrane import Crane, ParameterError
 from stackercrane.cli import main
@@ -24,6 +25,17 @@ ELEMENTS = (1, 3, 6)  # a coarse crane (N_d = 12): quick, and eigh is exact enou
 
 OUTPUTS = ("inclination_45", "inclination_30", "inclination_15", "position", "velocity")
 
+SIM_COLUMNS = [
+    "time",
+    "force",
+    "position",
+    "velocity",
+    "acceleration",
+    "inclination_45",
+    "inclination_30",
+    "inclination_15",
+]
+
 #: every figure of the report (stem) with the CSV files behind it and their headers
 EXPECTED = {
     "fig3_damping_ratio": {
@@ -36,6 +48,19 @@ EXPECTED = {
             "damping_ratio",
             "modal_damping_1_s",
         ],
+    },
+    "fig5_case1": {"fig5_case1.csv": SIM_COLUMNS},
+    "fig6_case2": {"fig6_case2.csv": SIM_COLUMNS},
+    "fig7_case3": {
+        "fig7_case3.csv": [
+            "time",
+            "force",
+            *(
+                f"{c}_load_{h}"
+                for h in ("1", "11.75", "22.5", "33.25", "44")
+                for c in ("position", "velocity", "acceleration", "inclination_45")
+            ),
+        ]
     },
     "mode_shapes": {
         "mode_shapes.csv": ["height_m", "mode_1", "mode_2", "mode_3", "mode_4"],
@@ -88,6 +113,7 @@ def report_dir(tmp_path_factory, crane):
         progress=lambda i, n, label: calls.append((i, n, label)),
         sweep_points=6,
         frequency_points=60,
+        time_step=0.02,
     )
     return out, report, calls
 
@@ -247,6 +273,55 @@ def test_bode_csvs_match_a_direct_solution(report_dir, crane):
     np.testing.assert_allclose(b[:, 1], np.abs(H[3]), rtol=1e-6)
 
 
+def _lsim_reference(crane: Crane, load_position: float, t: np.ndarray, force: np.ndarray):
+    """Position, velocity and inclinations (45, 30, 15 m) by scipy's lsim on M, D, S (eq. 17).
+
+    The force is linear between samples (lsim's default), as in the library.
+    """
+    model = crane.model(load_position=load_position)
+    M, S, D = model.mass_matrix, model.stiffness_matrix, model.damping_matrix()
+    nd = model.dof
+    Mi = np.linalg.inv(M)
+    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(nd), np.zeros((nd, nd))]])
+    B = np.concatenate((Mi @ model.force_vector(), np.zeros(nd)))[:, None]
+    e1 = np.eye(nd)[:1]
+    C = np.vstack(
+        (
+            np.hstack((np.zeros((1, nd)), e1)),
+            np.hstack((e1, np.zeros((1, nd)))),
+            np.hstack((np.zeros((3, nd)), model.inclination_operator([45.0, 30.0, 15.0]))),
+        )
+    )
+    _, y, _ = lsim((A, B, C, np.zeros((5, 1))), force, t)
+    return y.T
+
+
+@pytest.mark.parametrize("stem", ["fig5_case1", "fig6_case2"])
+def test_case_csv_matches_lsim(report_dir, crane, stem):
+    out, _, _ = report_dir
+    header, v = _read_csv(out / f"{stem}.csv")
+    t, force = v[:, 0], v[:, 1]
+    np.testing.assert_allclose(np.diff(t), 0.02, rtol=1e-9)
+    assert np.max(np.abs(force)) == pytest.approx(2.0 * crane.total_mass)  # m_total · 2 m/s²
+    ref = _lsim_reference(crane, 44.0, t, force)
+    for k, name in enumerate(
+        ("position", "velocity", "inclination_45", "inclination_30", "inclination_15")
+    ):
+        got = v[:, header.index(name)]
+        np.testing.assert_allclose(got, ref[k], atol=1e-7 * np.max(np.abs(ref[k])))
+
+
+def test_case3_csv_matches_lsim_at_every_load_position(report_dir, crane):
+    out, _, _ = report_dir
+    header, v = _read_csv(out / "fig7_case3.csv")
+    t, force = v[:, 0], v[:, 1]
+    labels = ("1", "11.75", "22.5", "33.25", "44")
+    for h, label in zip(np.linspace(1.0, 44.0, 5), labels, strict=True):
+        ref = _lsim_reference(crane, h, t, force)
+        got = v[:, header.index(f"inclination_45_load_{label}")]
+        np.testing.assert_allclose(got, ref[2], atol=1e-7 * np.max(np.abs(ref[2])))
+
+
 def test_load_position_sweep_validates(crane):
     with pytest.raises(ParameterError, match="positions"):
         load_position_sweep(crane, [0.5, 10.0])
@@ -279,39 +354,43 @@ def test_bad_arguments(crane, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_rerun_replaces_files_whole(crane, tmp_path):
-    generate_report(crane, tmp_path, sweep_points=3)
+def test_rerun_replaces_files_whole_and_a_failure_leaves_no_partial_file(
+    crane, tmp_path, monkeypatch
+):
+    options = {"sweep_points": 3, "frequency_points": 30, "time_step": 0.05}
+    generate_report(crane, tmp_path, **options)
     stale = tmp_path / "modes.csv"
     stale.write_text("garbage\n", encoding="utf-8")
     (tmp_path / "mode_shapes.png").write_bytes(b"not a png")
-    generate_report(crane, tmp_path, sweep_points=3)
+    generate_report(crane, tmp_path, **options)
     assert stale.read_text(encoding="utf-8").startswith("mode,frequency_hz")
     assert (tmp_path / "mode_shapes.png").read_bytes()[:4] == b"\x89PNG"
     assert not [p for p in tmp_path.iterdir() if ".partial" in p.name]
 
-
-def test_failure_midway_leaves_no_partial_file(crane, tmp_path, monkeypatch):
-    generate_report(crane, tmp_path, sweep_points=3)
+    # a third run fails while writing its second figure
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     original = Figure.savefig
     calls = {"n": 0}
 
     def failing_savefig(self, fname, *args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == 2:  # the second figure: half-written, then an error
+        if calls["n"] == 2:  # half-written, then an error
             Path(fname).write_bytes(b"\x89PNG half")
             raise RuntimeError("disk full")
         return original(self, fname, *args, **kwargs)
 
     monkeypatch.setattr(Figure, "savefig", failing_savefig)
     with pytest.raises(RuntimeError, match="disk full"):
-        generate_report(crane.with_load_position(20.0), tmp_path, sweep_points=3)
+        generate_report(crane.with_load_position(20.0), tmp_path, **options)
     names = {p.name for p in tmp_path.iterdir()}
     assert not [n for n in names if ".partial" in n]
     assert names == set(before)
     # the figure that failed and the index page are the previous run's, whole
-    assert (tmp_path / "mode_shapes.png").read_bytes() == before["mode_shapes.png"]
+    assert (tmp_path / "fig4a_bode_tip_inclination.png").read_bytes() == before[
+        "fig4a_bode_tip_inclination.png"
+    ]
     assert (tmp_path / "index.html").read_bytes() == before["index.html"]
+    assert (tmp_path / "fig3_damping_ratio.png").read_bytes() != before["fig3_damping_ratio.png"]
 
 
 # ----------------------------------------------------------------------- CLI
@@ -319,15 +398,17 @@ def test_cli_report(tmp_path, capsys):
     cfg = tmp_path / "crane.toml"
     cfg.write_text(Crane().with_elements(ELEMENTS).to_toml(), encoding="utf-8")
     out = tmp_path / "rep"
-    status = main(["report", "--config", str(cfg), "--out", str(out), "--format", "png,pdf"])
+    status = main(["report", "--config", str(cfg), "--out", str(out), "--format", "pdf"])
     captured = capsys.readouterr()
     assert status == 0
     lines = captured.err.splitlines()
     assert lines and all(re.match(r"^\[\d+/\d+\] \S", x) for x in lines)
     assert str(out / "index.html") in captured.out
     for stem in EXPECTED:
-        assert (out / f"{stem}.png").stat().st_size > 0
         assert (out / f"{stem}.pdf").read_bytes()[:4] == b"%PDF"
+        assert not (out / f"{stem}.png").exists()
+    assert f'href="{stem}.pdf"' in (out / "index.html").read_text(encoding="utf-8")
+    assert len(lines) == 8 and lines[-1].endswith("index page")
 
 
 @pytest.mark.parametrize(

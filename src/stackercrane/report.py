@@ -32,7 +32,7 @@ import numpy as np
 from .files import atomic_write_text
 from .modal import Modes
 from .parameters import Crane
-from .validation import ParameterError, check_integer, check_real_array
+from .validation import ParameterError, check_integer, check_positive, check_real_array
 
 __all__ = [
     "FORMATS",
@@ -464,6 +464,80 @@ def _bode_sections(
     return a, b
 
 
+def _case_section(w: _Writer, crane: Crane, number: int, time_step: float | None) -> ReportSection:
+    from .cases import paper_case
+    from .plotting.simulation import plot_time_response
+    from .simulation import write_results_csv
+
+    figure = number + 4
+    case = paper_case(number, crane, dt=time_step)
+    results = case.run()
+    lv = case.levels
+    force_kn = lv["force"] / 1e3
+    stem = f"fig{figure}_case{number}"
+    if number == 1:
+        what = f"step tractive force of {force_kn:.3g} kN at t = {lv['start']:g} s"
+    else:
+        what = (
+            f"travel cycle: {force_kn:.3g} kN ramped in {lv['ramp_time']:g} s, "
+            f"{lv['travel_speed']:.3g} m/s travel, braking"
+        )
+    if number < 3:
+        r = results[0]
+        labels = [
+            f"{name}: {z:g} m" + (" (tip)" if z == crane.height else "")
+            for name, z in zip(case.height_labels, case.heights, strict=True)
+        ]
+        fig = plot_time_response(
+            r.time,
+            r.force,
+            r.position,
+            r.velocity,
+            r.inclination,
+            labels,
+            title=f"Figure {figure}: simulation case {number}\n{what}\n"
+            + _crane_label(crane, r.load_position),
+        )
+        where = ", ".join(labels)
+        caption = (
+            f"Simulation case {number}: {what} "
+            f"(m_total \u00b7 {lv['acceleration']:g} m/s\u00b2; "
+            "the paper shows the shape of the force but not its level, so the level is "
+            "ours). Panels: tractive force, crane position and velocity, mast inclination "
+            f"(displacement relative to the mast foot) at {where}, with the lifted load at "
+            f"h_h = {r.load_position:g} m. Modal superposition (equation 15) over all "
+            f"{r.mode_count} modes, exact for the piecewise-linear force, "
+            f"time step {r.step:g} s."
+        )
+        title = f"Figure {figure}: simulation case {number}"
+    else:
+        runs = [f"$h_{i + 1}$ = {r.load_position:g} m" for i, r in enumerate(results)]
+        fig = plot_time_response(
+            results[0].time,
+            results[0].force,
+            np.vstack([r.position for r in results]),
+            np.vstack([r.velocity for r in results]),
+            np.vstack([r.inclination[0] for r in results]),
+            runs,
+            run_labels=runs,
+            inclination_title=f"tip inclination ({case.heights[0]:g} m)",
+            title=f"Figure {figure}: simulation case 3, mast tip for five load positions\n"
+            f"{what}\n" + crane.name.replace("$", r"\$"),
+        )
+        positions = ", ".join(f"{r.load_position:g}" for r in results)
+        caption = (
+            f"Simulation case 3: inclination of the mast tip ({case.heights[0]:g} m) "
+            f"with the lifted load at five positions evenly spread over its range "
+            f"(h = {positions} m), under the travel cycle of case 2 ({what}; the paper "
+            "does not state which force it used). The crane position and velocity "
+            "differ only slightly between the load positions."
+        )
+        title = "Figure 7: simulation case 3, five load positions"
+    figures = w.figure(fig, stem)
+    data = (write_results_csv(w.out_dir / f"{stem}.csv", results),)
+    return ReportSection(f"fig{figure}", title, caption, figures, data)
+
+
 # ------------------------------------------------------------------- index page
 _CSS = """
 body { font-family: sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
@@ -591,6 +665,7 @@ def generate_report(
     *,
     sweep_points: int = 45,
     frequency_points: int = 1500,
+    time_step: float | None = None,
     dpi: int = 130,
 ) -> Report:
     """Regenerate every analysis of the paper for ``crane`` into ``out_dir``.
@@ -615,6 +690,9 @@ def generate_report(
         Number of load positions of the frequency sweep (>= 2).
     frequency_points : int
         Number of log-spaced frequencies of the Bode diagrams, 0.05-30 Hz (>= 2).
+    time_step : float, optional
+        Time step of the simulation cases in s (default that of
+        :func:`stackercrane.cases.paper_case`, 0.01 s).
     dpi : int
         Resolution of the PNG figures in dots per inch.
 
@@ -627,6 +705,7 @@ def generate_report(
     fmts = _check_formats(formats)
     points = check_integer("sweep_points", sweep_points, 2)
     n_freq = check_integer("frequency_points", frequency_points, 2)
+    dt = None if time_step is None else check_positive("time_step", time_step)
     dpi = check_integer("dpi", dpi, 10)
     if progress is not None and not callable(progress):
         raise ParameterError("progress", "must be callable as progress(step, total, label)")
@@ -639,12 +718,15 @@ def generate_report(
 
     steps: list[tuple[str, Callable[[], ReportSection | tuple[ReportSection, ...]]]] = [
         ("Figure 3: damping ratio vs natural frequency", lambda: _damping_section(w, crane, modes)),
-        ("mode shapes", lambda: _mode_shape_section(w, crane, modes)),
-        (
-            "natural frequencies vs load position",
-            lambda: _sweep_section(w, crane, points),
-        ),
         ("Figure 4: Bode diagrams", lambda: _bode_sections(w, crane, modes, n_freq)),
+        ("Figure 5: simulation case 1", lambda: _case_section(w, crane, 1, dt)),
+        ("Figure 6: simulation case 2", lambda: _case_section(w, crane, 2, dt)),
+        (
+            "Figure 7: simulation case 3 (five load positions)",
+            lambda: _case_section(w, crane, 3, dt),
+        ),
+        ("mode shapes", lambda: _mode_shape_section(w, crane, modes)),
+        ("natural frequencies vs load position", lambda: _sweep_section(w, crane, points)),
     ]
     total = len(steps) + 1
     sections: list[ReportSection] = []

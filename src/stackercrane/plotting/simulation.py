@@ -62,7 +62,8 @@ def plot_time_response(
         Quantity shown in the last panel's axis label.
     run_labels : sequence of str, optional
         Legend labels of the rows of ``position``/``velocity`` when there are
-        several.
+        several (shown on the position panel unless they equal ``labels``:
+        the colours then match the inclination legend).
     title : str, optional
         Figure title (name the crane and the load position here).
 
@@ -102,7 +103,7 @@ def plot_time_response(
         ax_v.plot(t, V[r], color=colour if X.shape[0] > 1 else "tab:green", lw=1.4, label=label)
     ax_x.set_ylabel("crane position\n$q_1$ (m)")
     ax_v.set_ylabel("crane velocity\n$\\dot q_1$ (m/s)")
-    if X.shape[0] > 1:
+    if X.shape[0] > 1 and list(run_labels) != labels:
         ax_x.legend(loc="best", fontsize=8)
     for k in range(Z.shape[0]):
         ax_z.plot(t, 1e3 * Z[k], color=_COLOURS[k % len(_COLOURS)], lw=1.2, label=labels[k])
