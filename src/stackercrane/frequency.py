@@ -155,9 +155,16 @@ class FrequencyResponse:
 def modal_receptances(
     omega: np.ndarray, damping: np.ndarray, s: np.ndarray, rigid: np.ndarray
 ) -> np.ndarray:
-    """Modal receptances 1 / (s² + c_j s + α_j²), shape (K, F), in 1/s⁻² per unit.
+    """Modal receptances 1 / (s² + c_j s + α_j²), shape (K, F), in s².
 
-    Rigid modes (``rigid``) are evaluated as 1 / (s (s + c_j)).
+    Parameters
+    ----------
+    omega, damping : ndarray, shape (K,)
+        α_j in rad/s and c_j in 1/s.
+    s : ndarray of complex, shape (F,)
+        Laplace variable in 1/s.
+    rigid : ndarray of bool, shape (K,)
+        Rigid modes, evaluated as 1 / (s (s + c_j)) (α_j = 0).
     """
     s = s[None, :]
     w2 = (omega**2)[:, None]

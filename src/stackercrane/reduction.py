@@ -186,19 +186,28 @@ class ReducedModel:
         f = check_frequencies(frequencies_hz)
         s = 1j * TWO_PI * f
         H = modal_sum(self.rigid, s, rigid=np.array([True])) + self._flexible(s)
-        flex = self.state_space.name if label is None else label
+        text = self.state_space.name if label is None else label
         return FrequencyResponse(
             frequencies_hz=f,
             response=H,
             output_names=self.state_space.output_names,
             input_names=self.state_space.input_names,
             natural_frequencies_hz=_natural_frequencies_hz(self.flexible[0]),
-            label=flex,
+            label=text,
         )
 
-    def error(self, band_hz: Sequence[float] = (0.0, 10.0), points: int = 2001) -> float:
-        """Largest relative error over the band against the full model (module notes)."""
-        return float(np.max(reduction_error(self, band_hz, points)))
+    def error(
+        self,
+        band_hz: Sequence[float] = (0.0, 10.0),
+        points: int = 2001,
+        outputs: Sequence[str] | None = None,
+    ) -> float:
+        """Largest relative error over the band against the full model (module notes).
+
+        Over the channels of ``outputs`` (default all); dimensionless.
+        """
+        rows = _output_rows(self.state_space.output_names, outputs)
+        return float(np.max(reduction_error(self, band_hz, points)[rows]))
 
 
 def _natural_frequencies_hz(A: np.ndarray) -> np.ndarray:

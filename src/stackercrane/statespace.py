@@ -52,7 +52,9 @@ Inputs: ``"force"`` (u), then ``"disturbance_<h>"``; outputs:
 heights are written compactly (``45``, ``22.5``).  Physical states are
 ``"qdot_<i>"`` and ``"q_<i>"`` (i = 1..N_d as in the paper, q_1 the bottom
 frame); modal states are ``"pdot_<j>"`` and ``"p_<j>"`` (j = 0 the rigid
-travel mode, then the flexible modes in ascending frequency).
+travel mode, then the flexible modes in ascending frequency).  In the
+python-control export a decimal point becomes ``p`` (``inclination_22p5``),
+since python-control reserves ``.`` for ``system.signal``.
 """
 
 from __future__ import annotations
@@ -77,6 +79,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_HEIGHTS",
     "CraneStateSpace",
+    "control_name",
     "format_height",
     "input_names",
     "modal_io",
@@ -91,6 +94,11 @@ DEFAULT_HEIGHTS: tuple[float, ...] = (45.0, 30.0, 15.0)
 def format_height(height: float) -> str:
     """Compact text of a height in m for signal names: ``45``, ``22.5``, ``0.125``."""
     return np.format_float_positional(float(height), trim="-")
+
+
+def control_name(name: str) -> str:
+    """A name as exported to python-control: ``.`` (not allowed there) becomes ``p``."""
+    return name.replace(".", "p")
 
 
 def _check_output_heights(heights: object, mast_height: float) -> np.ndarray:
@@ -279,7 +287,13 @@ class CraneStateSpace:
 
     # ------------------------------------------------------------ exports
     def to_control(self) -> control.StateSpace:
-        """The model as a named :class:`control.StateSpace` (python-control)."""
+        """The model as a named :class:`control.StateSpace` (python-control).
+
+        python-control does not allow ``.`` in system or signal names (it
+        means ``system.signal`` in interconnections), so a decimal point in a
+        height becomes ``p`` there: ``inclination_22.5`` is exported as
+        ``inclination_22p5`` (see :func:`control_name`).
+        """
         import control
 
         return control.ss(
@@ -287,10 +301,10 @@ class CraneStateSpace:
             self.B,
             self.C,
             self.D,
-            states=list(self.state_names),
-            inputs=list(self.input_names),
-            outputs=list(self.output_names),
-            name=self.name or None,
+            states=[control_name(n) for n in self.state_names],
+            inputs=[control_name(n) for n in self.input_names],
+            outputs=[control_name(n) for n in self.output_names],
+            name=control_name(self.name) if self.name else None,
         )
 
     def to_scipy(self) -> scipy.signal.StateSpace:
