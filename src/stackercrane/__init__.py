@@ -16,6 +16,7 @@ np.float64(0.0)
 
 from .cases import Case, paper_case
 from .damping import RayleighDamping, RayleighFit, fit_rayleigh
+from .frequency import FrequencyResponse, frequency_response, static_gain
 from .modal import Modes
 from .multibody import MultiBodyModel
 from .parameters import (
@@ -28,7 +29,16 @@ from .parameters import (
     Material,
     TopGuideFrame,
 )
+from .reduction import (
+    ErrorCurve,
+    ReducedModel,
+    balanced_truncation,
+    error_vs_order,
+    modal_truncation,
+    smallest_order,
+)
 from .simulation import SimulationResult, simulate
+from .statespace import CraneStateSpace, state_space
 from .validation import ParameterError
 
 __version__ = "0.1.0"
@@ -37,7 +47,10 @@ __all__ = [
     "BottomFrame",
     "Case",
     "Crane",
+    "CraneStateSpace",
     "DampingSpec",
+    "ErrorCurve",
+    "FrequencyResponse",
     "HoistUnit",
     "LiftingCarriage",
     "MastSection",
@@ -47,9 +60,17 @@ __all__ = [
     "ParameterError",
     "RayleighDamping",
     "RayleighFit",
+    "ReducedModel",
     "SimulationResult",
     "TopGuideFrame",
+    "balanced_truncation",
+    "error_vs_order",
     "fit_rayleigh",
+    "frequency_response",
+    "modal_truncation",
     "paper_case",
     "simulate",
+    "smallest_order",
+    "state_space",
+    "static_gain",
 ]
