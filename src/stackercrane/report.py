@@ -326,7 +326,7 @@ def _mode_shape_section(w: _Writer, crane: Crane, modes: Modes) -> ReportSection
     components = {
         "bottom frame (mast foot), 0 m": 0.0,
         f"hoist unit, {crane.hoist_unit.height:g} m": crane.hoist_unit.height,
-        f"lifting carriage + payload, h_h = {lc.position:g} m": lc.position,
+        f"lifting carriage + payload, $h_h$ = {lc.position:g} m": lc.position,
         f"top guide frame (mast tip), {crane.height:g} m": crane.height,
     }
     fig = plot_mode_shapes(
@@ -389,9 +389,10 @@ def paper_heights(crane: Crane) -> tuple[float, float, float]:
 
     For the paper's 45 m mast these are 45, 30 and 15 m ("location L1 at the
     mast tip, L2 at approximately 30 m, L3 at approximately 15 m", section 5).
+    L2 and L3 are rounded to the centimetre (short output names).
     """
     h = crane.height
-    return (h, 2.0 * h / 3.0, h / 3.0)
+    return (h, round(2.0 * h / 3.0, 2), round(h / 3.0, 2))
 
 
 def _bode_sections(
@@ -470,7 +471,8 @@ def _case_section(w: _Writer, crane: Crane, number: int, time_step: float | None
     from .simulation import write_results_csv
 
     figure = number + 4
-    case = paper_case(number, crane, dt=time_step)
+    position = None if number == 3 else crane.lifting_carriage.position
+    case = paper_case(number, crane, dt=time_step, load_position=position)
     results = case.run()
     lv = case.levels
     force_kn = lv["force"] / 1e3
@@ -479,9 +481,13 @@ def _case_section(w: _Writer, crane: Crane, number: int, time_step: float | None
         what = f"step tractive force of {force_kn:.3g} kN at t = {lv['start']:g} s"
     else:
         what = (
-            f"travel cycle: {force_kn:.3g} kN ramped in {lv['ramp_time']:g} s, "
-            f"{lv['travel_speed']:.3g} m/s travel, braking"
+            f"travel cycle: accelerate, travel at {lv['travel_speed']:.3g} m/s, brake "
+            f"({force_kn:.3g} kN, {lv['ramp_time']:g} s ramps)"
         )
+    level = (
+        f"The force level F = m_total \u00b7 {lv['acceleration']:g} m/s\u00b2 = {force_kn:.3g} kN "
+        "is ours: the paper shows the shape of the force but not its level."
+    )
     if number < 3:
         r = results[0]
         labels = [
@@ -500,10 +506,8 @@ def _case_section(w: _Writer, crane: Crane, number: int, time_step: float | None
         )
         where = ", ".join(labels)
         caption = (
-            f"Simulation case {number}: {what} "
-            f"(m_total \u00b7 {lv['acceleration']:g} m/s\u00b2; "
-            "the paper shows the shape of the force but not its level, so the level is "
-            "ours). Panels: tractive force, crane position and velocity, mast inclination "
+            f"Simulation case {number}: {what}. {level} "
+            "Panels: tractive force, crane position and velocity, mast inclination "
             f"(displacement relative to the mast foot) at {where}, with the lifted load at "
             f"h_h = {r.load_position:g} m. Modal superposition (equation 15) over all "
             f"{r.mode_count} modes, exact for the piecewise-linear force, "
@@ -529,7 +533,7 @@ def _case_section(w: _Writer, crane: Crane, number: int, time_step: float | None
             f"Simulation case 3: inclination of the mast tip ({case.heights[0]:g} m) "
             f"with the lifted load at five positions evenly spread over its range "
             f"(h = {positions} m), under the travel cycle of case 2 ({what}; the paper "
-            "does not state which force it used). The crane position and velocity "
+            f"does not state which force it used). {level} The crane position and velocity "
             "differ only slightly between the load positions."
         )
         title = "Figure 7: simulation case 3, five load positions"
@@ -642,8 +646,13 @@ def _index_html(crane: Crane, modes: Modes, sections: Sequence[ReportSection], t
     parts.append("<h2>Contents</h2><ul>")
     parts.extend(f'<li><a href="#{esc(s.key)}">{esc(s.title)}</a></li>' for s in sections)
     parts.append("</ul>")
+    group = None
     for sec in sections:
-        parts.append(f'<h2 id="{esc(sec.key)}">{esc(sec.title)}</h2>')
+        this = "Figures of the paper" if sec.key.startswith("fig") else "Beyond the paper"
+        if this != group:
+            parts.append(f"<h2>{this}</h2>")
+            group = this
+        parts.append(f'<h3 id="{esc(sec.key)}">{esc(sec.title)}</h3>')
         shown = next((p for p in sec.figures if p.suffix in (".png", ".svg")), None)
         parts.append("<figure>")
         if shown is not None:
