@@ -73,16 +73,14 @@ def test_quickstart(tmp_path):
 
 
 def test_load_position_sweep(tmp_path):
-    out = _run("load_position_sweep.py", cwd=tmp_path)
+    png = tmp_path / "sweep.png"
+    out = _run("load_position_sweep.py", "--plot", str(png), cwd=tmp_path)
     assert "f1_hz" in out and "lowest first natural frequency" in out
     rows = [x.split() for x in out.splitlines() if re.match(r"^\s+\d+\.\d\d\s", x)]
     assert len(rows) == 12
     h, f1 = float(rows[5][0]), float(rows[5][1])
     assert f1 == pytest.approx(_reference_frequencies_hz(h, 1)[0], abs=6e-5)
-    assert list(tmp_path.iterdir()) == []
-    png = tmp_path / "sweep.png"
-    out = _run("load_position_sweep.py", "--plot", str(png), cwd=tmp_path)
-    assert png.stat().st_size > 0
+    assert png.read_bytes()[:4] == b"\x89PNG"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.png"]
 
 

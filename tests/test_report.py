@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -355,10 +356,10 @@ def test_bad_arguments(crane, tmp_path):
 
 
 def test_rerun_replaces_files_whole_and_a_failure_leaves_no_partial_file(
-    crane, tmp_path, monkeypatch
+    crane, report_dir, tmp_path, monkeypatch
 ):
     options = {"sweep_points": 3, "frequency_points": 30, "time_step": 0.05}
-    generate_report(crane, tmp_path, **options)
+    shutil.copytree(report_dir[0], tmp_path, dirs_exist_ok=True)  # an earlier report
     stale = tmp_path / "modes.csv"
     stale.write_text("garbage\n", encoding="utf-8")
     (tmp_path / "mode_shapes.png").write_bytes(b"not a png")
