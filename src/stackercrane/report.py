@@ -43,6 +43,7 @@ __all__ = [
     "csv_text",
     "generate_report",
     "load_position_sweep",
+    "paper_heights",
 ]
 
 #: figure formats :func:`generate_report` can write
@@ -680,15 +681,33 @@ def generate_report(
     """Regenerate every analysis of the paper for ``crane`` into ``out_dir``.
 
     Writes one figure per requested format and the CSV data behind it for
-    each analysis (see the module notes), ``crane.toml``, and last
-    ``index.html``.  Every file is written atomically; files of an earlier
-    report in the same folder are replaced whole.
+    each analysis, ``crane.toml``, and last ``index.html``.  Every file is
+    written atomically; files of an earlier report in the same folder are
+    replaced whole.
+
+    Files (``<fmt>`` = each of ``formats``; CSV units in the column names or
+    SI: s, N, m, m/s, m/s², Hz, m/N):
+
+    ========================================  ==========================================
+    ``fig3_damping_ratio.<fmt>``               Figure 3; ``fig3_damping_ratio.csv``
+                                               (frequency_hz, damping_ratio, mass_term,
+                                               stiffness_term), ``modes.csv`` (all modes)
+    ``fig4a_bode_tip_inclination.<fmt>``       Figure 4(a); its CSV and
+                                               ``fig4_frequency_response.csv`` (L1-L3,
+                                               position, velocity)
+    ``fig4b_bode_position.<fmt>``              Figure 4(b); ``fig4b_bode_position.csv``
+    ``fig5_case1.<fmt>``, ``fig6_case2``,      Figures 5-7; CSV time series of
+    ``fig7_case3``                             :func:`stackercrane.simulation.write_results_csv`
+    ``mode_shapes.<fmt>``                      first 4 flexible modes; ``mode_shapes.csv``
+    ``frequencies_vs_load_position.<fmt>``     first 4 frequencies over the load range; CSV
+    ``crane.toml``, ``index.html``             the input, and the page showing everything
+    ========================================  ==========================================
 
     Parameters
     ----------
     crane : Crane
-        The crane (its configured load position is used for the modal
-        figures).
+        The crane.  Its configured lifted-load position is used for Figures
+        3-6 and the mode shapes; Figure 7 and the frequency sweep vary it.
     out_dir : path
         Output folder; created if missing.
     formats : sequence of str
@@ -708,6 +727,13 @@ def generate_report(
     Returns
     -------
     Report
+
+    Examples
+    --------
+    >>> from stackercrane import Crane
+    >>> report = generate_report(Crane(), "report")  # doctest: +SKIP
+    >>> report.index  # doctest: +SKIP
+    PosixPath('report/index.html')
     """
     if not isinstance(crane, Crane):
         raise ParameterError("crane", "must be a Crane", crane)
