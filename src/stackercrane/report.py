@@ -283,8 +283,8 @@ def _damping_section(w: _Writer, crane: Crane, modes: Modes) -> ReportSection:
         pairs=pairs,
         frequency_range=(lo, hi),
         title=(
-            "Figure 3: damping ratio vs natural frequency, Rayleigh damping "
-            f"a = {damping.a:.4g} 1/s, b = {damping.b:.4g} s\n{_crane_label(crane)}"
+            "Figure 3: damping ratio vs natural frequency "
+            f"(a = {damping.a:.4g} 1/s, b = {damping.b:.4g} s)\n{_crane_label(crane)}"
         ),
     )
     figures = w.figure(fig, "fig3_damping_ratio")
