@@ -354,13 +354,18 @@ def _diagonal_states(
     return _States(lam, mu, beta * w0, beta * w1, y0, mode, weight, real)
 
 
-def _run_state(s: _States, i: int, u: np.ndarray) -> np.ndarray:
-    """Recursion of state ``i`` over the samples (compiled, via lfilter)."""
+def _run_state(s: _States, i: int, u: np.ndarray, u_complex: np.ndarray) -> np.ndarray:
+    """Recursion of state ``i`` over the samples (compiled, via lfilter).
+
+    ``u_complex`` is ``u`` as complex numbers (converted once for all states).
+    """
     if s.real[i]:
         g1, g0, mu, y0 = s.g1[i].real, s.g0[i].real, s.mu[i].real, s.y0[i].real
+        x = u
     else:
         g1, g0, mu, y0 = s.g1[i], s.g0[i], s.mu[i], s.y0[i]
-    y, _ = lfilter(np.array([g1, g0]), np.array([1.0, -mu]), u, zi=np.array([y0 - g1 * u[0]]))
+        x = u_complex
+    y, _ = lfilter(np.array([g1, g0]), np.array([1.0, -mu]), x, zi=np.array([y0 - g1 * u[0]]))
     return y
 
 
@@ -543,16 +548,16 @@ def simulate(
                 decays = log_abs * _FIR_MAX < np.log(_FIR_TOLERANCE)
                 fast = np.flatnonzero(decays)
                 slow = np.flatnonzero(~decays)
+            u_complex = u.astype(complex) if np.any(~st.real[slow]) else u
             for chunk in np.array_split(slow, max(1, -(-slow.size // 16))):
                 if chunk.size == 0:
                     continue
                 Y = np.empty((chunk.size, n), dtype=complex)
                 for r, i in enumerate(chunk):
-                    Y[r] = _run_state(st, int(i), u)
+                    Y[r] = _run_state(st, int(i), u, u_complex)
                 Cw = C[:, chunk] * st.weight[chunk]
-                # real part of Cw @ Y with two real products (no complex temporaries)
-                out += Cw.real @ Y.real
-                out -= Cw.imag @ Y.imag
+                # real part of Cw @ Y as one real product on [Re Y; Im Y]
+                out += np.hstack((Cw.real, -Cw.imag)) @ np.vstack((Y.real, Y.imag))
                 if want_modal:
                     for r, i in enumerate(chunk):
                         j = st.mode[i]

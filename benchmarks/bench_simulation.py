@@ -1,0 +1,128 @@
+"""Benchmark: modal-superposition simulation vs scipy lsim and python-control.
+
+The same simulation -- the paper's crane under a piecewise-linear tractive
+force, 100,001 samples, outputs crane position and velocity and the mast
+inclination at 45, 30 and 15 m -- is run with
+
+* ``stackercrane.simulate`` (exact FOH per mode, all modes kept), with the
+  modal analysis done beforehand and also counted in, and
+* ``scipy.signal.lsim`` and ``control.forced_response`` (both exact for a
+  linearly interpolated input) on the physical state space x = [q̇; q],
+  A = [[-M⁻¹D, -M⁻¹S], [I, 0]] built here from the model's M, D, S.
+
+at N_d ≈ 50 and ≈ 200, plus a sweep over the number of modes kept to show
+that the cost per step grows linearly with it.  Medians of repeated runs
+(time.perf_counter).  Run: ``python benchmarks/bench_simulation.py``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import control
+import numpy as np
+import scipy.signal as ss
+
+from stackercrane import Crane
+from stackercrane.forces import piecewise_linear
+
+HEIGHTS = [45.0, 30.0, 15.0]
+SAMPLES = 100_001
+DURATION = 100.0
+
+
+def median_time(func, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def physical_state_space(model):
+    """Physical state space; S gets its exact rigid null space back (S·1 = 0).
+
+    The assembled S has S·1 of rounding size instead of 0 (its entries are up
+    to ~1e12 N/m), which over tens of metres of travel acts as a spurious
+    spring; the rank-2 correction below removes only that residual.
+    """
+    n = model.dof
+    M = model.mass_matrix
+    S = model.stiffness_matrix
+    one = np.ones(n)
+    m, r = M @ one, S @ one
+    mt, s = m.sum(), one @ r
+    S = S - np.outer(r, m) / mt - np.outer(m, r) / mt + np.outer(m, m) * s / mt**2
+    D = model.damping().matrix(M, S)
+    Mi = np.linalg.inv(M)
+    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(n), np.zeros((n, n))]])
+    B = np.concatenate((Mi[:, 0], np.zeros(n)))[:, None]
+    C = np.vstack(
+        (
+            np.concatenate((np.zeros(n), np.eye(n)[0])),
+            np.concatenate((np.eye(n)[0], np.zeros(n))),
+            np.hstack((np.zeros((len(HEIGHTS), n)), model.inclination_operator(HEIGHTS))),
+        )
+    )
+    return A, B, C, np.zeros((C.shape[0], 1))
+
+
+def main() -> None:
+    t = np.linspace(0.0, DURATION, SAMPLES)
+    bp = [0.0, 1.0, 1.5, 3.0, 3.5, 6.5, 7.0, 8.5, 9.0, DURATION]
+    F = 2.1e4
+    u = piecewise_linear(bp, [0, 0, F, F, 0, 0, -F, -F, 0, 0], t)
+    print(f"{SAMPLES} samples, dt = {t[1] - t[0]:g} s, outputs: q1, dq1, 3 inclinations")
+    print(
+        f"{'N_d':>5} {'ours [ms]':>10} {'+modes [ms]':>12} {'lsim [ms]':>10} "
+        f"{'control [ms]':>13} {'lsim/ours':>10} {'control/ours':>13} {'max rel diff':>13}"
+    )
+    for elements in ((4, 12, 32), (16, 48, 134)):
+        model = Crane().model(elements=elements)
+        modes = model.modes()
+        A, B, C, D = physical_state_space(model)
+        sys_ss = ss.StateSpace(A, B, C, D)
+        sys_ct = control.ss(A, B, C, D)
+        # interleave the methods so that a change in machine load hits all alike
+        samples: dict[str, list[float]] = {"ours": [], "modes": [], "lsim": [], "ct": []}
+        for _ in range(5 if model.dof < 100 else 2):
+            samples["ours"].append(
+                median_time(
+                    lambda m=model, md=modes: m.simulate(t, u, heights=HEIGHTS, modes=md), 3
+                )
+            )
+            samples["modes"].append(
+                median_time(lambda m=model: m.simulate(t, u, heights=HEIGHTS), 1)
+            )
+            samples["lsim"].append(median_time(lambda s=sys_ss: ss.lsim(s, u, t), 1))
+            samples["ct"].append(median_time(lambda s=sys_ct: control.forced_response(s, t, u), 1))
+        ours, with_modes, t_lsim, t_ct = (float(np.median(samples[k])) for k in samples)
+        res = model.simulate(t, u, heights=HEIGHTS, modes=modes)
+        _, y, _ = ss.lsim(sys_ss, u, t)
+        diff = max(
+            np.max(np.abs(res.position - y[:, 0])) / np.max(np.abs(y[:, 0])),
+            np.max(np.abs(res.inclination[0] - y[:, 2])) / np.max(np.abs(y[:, 2])),
+        )
+        print(
+            f"{model.dof:>5} {1e3 * ours:>10.1f} {1e3 * with_modes:>12.1f} {1e3 * t_lsim:>10.1f} "
+            f"{1e3 * t_ct:>13.1f} {t_lsim / ours:>10.1f} {t_ct / ours:>13.1f} {diff:>13.2e}"
+        )
+
+    print("\ncost per step vs modes kept (N_d = 200 model, all-mode path with modal=True,")
+    print("which runs one recursion per mode; and the default path)")
+    model = Crane().model(elements=(16, 48, 134))
+    full = model.modes()
+    print(f"{'modes':>6} {'modal=True [ms]':>16} {'ns/step/mode':>13} {'default [ms]':>13}")
+    for k in (25, 50, 100, 200):
+        md = full.truncated(k - 1)
+        t_modal = median_time(
+            lambda m=md: model.simulate(t, u, heights=HEIGHTS, modes=m, modal=True), 3
+        )
+        t_def = median_time(lambda m=md: model.simulate(t, u, heights=HEIGHTS, modes=m), 5)
+        per = 1e9 * t_modal / (SAMPLES * k)
+        print(f"{k:>6} {1e3 * t_modal:>16.1f} {per:>13.1f} {1e3 * t_def:>13.1f}")
+
+
+if __name__ == "__main__":
+    main()
