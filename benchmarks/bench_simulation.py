@@ -17,7 +17,9 @@ that the cost per step grows linearly with it.  Medians of repeated runs
 
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
 
 import control
 import numpy as np
@@ -25,6 +27,9 @@ import scipy.signal as ss
 
 from stackercrane import Crane
 from stackercrane.forces import piecewise_linear
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from reference.physical import physical_state_space
 
 HEIGHTS = [45.0, 30.0, 15.0]
 SAMPLES = 100_001
@@ -40,34 +45,6 @@ def median_time(func, repeat):
     return float(np.median(times))
 
 
-def physical_state_space(model):
-    """Physical state space; S gets its exact rigid null space back (S·1 = 0).
-
-    The assembled S has S·1 of rounding size instead of 0 (its entries are up
-    to ~1e12 N/m), which over tens of metres of travel acts as a spurious
-    spring; the rank-2 correction below removes only that residual.
-    """
-    n = model.dof
-    M = model.mass_matrix
-    S = model.stiffness_matrix
-    one = np.ones(n)
-    m, r = M @ one, S @ one
-    mt, s = m.sum(), one @ r
-    S = S - np.outer(r, m) / mt - np.outer(m, r) / mt + np.outer(m, m) * s / mt**2
-    D = model.damping().matrix(M, S)
-    Mi = np.linalg.inv(M)
-    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(n), np.zeros((n, n))]])
-    B = np.concatenate((Mi[:, 0], np.zeros(n)))[:, None]
-    C = np.vstack(
-        (
-            np.concatenate((np.zeros(n), np.eye(n)[0])),
-            np.concatenate((np.eye(n)[0], np.zeros(n))),
-            np.hstack((np.zeros((len(HEIGHTS), n)), model.inclination_operator(HEIGHTS))),
-        )
-    )
-    return A, B, C, np.zeros((C.shape[0], 1))
-
-
 def main() -> None:
     t = np.linspace(0.0, DURATION, SAMPLES)
     bp = [0.0, 1.0, 1.5, 3.0, 3.5, 6.5, 7.0, 8.5, 9.0, DURATION]
@@ -81,7 +58,7 @@ def main() -> None:
     for elements in ((4, 12, 32), (16, 48, 134)):
         model = Crane().model(elements=elements)
         modes = model.modes()
-        A, B, C, D = physical_state_space(model)
+        A, B, C, D = physical_state_space(model, heights=HEIGHTS)
         sys_ss = ss.StateSpace(A, B, C, D)
         sys_ct = control.ss(A, B, C, D)
         # interleave the methods so that a change in machine load hits all alike

@@ -14,6 +14,8 @@ from scipy.signal import lsim
 
 from stackercrane import Crane
 
+from reference.physical import physical_state_space
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
@@ -39,12 +41,9 @@ def _reference_frequencies_hz(load_position: float, count: int) -> np.ndarray:
 def _reference_peak_tip_inclination_mm() -> float:
     """Peak |tip inclination| for the example's force, by scipy's lsim on M, D, S (eq. 17)."""
     model = Crane().model(load_position=44.0)
-    M, S, D = model.mass_matrix, model.stiffness_matrix, model.damping_matrix()
-    nd = model.dof
-    Mi = np.linalg.inv(M)
-    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(nd), np.zeros((nd, nd))]])
-    B = np.concatenate((Mi @ model.force_vector(), np.zeros(nd)))[:, None]
-    C = np.hstack((np.zeros((1, nd)), model.inclination_operator([45.0])))
+    A, B, C, _ = physical_state_space(
+        model, heights=[45.0], exact_null_space=False, position=False, velocity=False
+    )
     t = np.arange(4001) * 0.005
     force = np.interp(t, [0.0, 2.0, 2.1, 20.0], [5000.0, 5000.0, 0.0, 0.0])
     _, y, _ = lsim((A, B, C, np.zeros((1, 1))), force, t)

@@ -22,6 +22,8 @@ from stackercrane.report import (
     load_position_sweep,
 )
 
+from reference.physical import physical_state_space
+
 ELEMENTS = (1, 3, 6)  # a coarse crane (N_d = 12): quick, and eigh is exact enough on it
 
 OUTPUTS = ("inclination_45", "inclination_30", "inclination_15", "position", "velocity")
@@ -280,19 +282,7 @@ def _lsim_reference(crane: Crane, load_position: float, t: np.ndarray, force: np
     The force is linear between samples (lsim's default), as in the library.
     """
     model = crane.model(load_position=load_position)
-    M, S, D = model.mass_matrix, model.stiffness_matrix, model.damping_matrix()
-    nd = model.dof
-    Mi = np.linalg.inv(M)
-    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(nd), np.zeros((nd, nd))]])
-    B = np.concatenate((Mi @ model.force_vector(), np.zeros(nd)))[:, None]
-    e1 = np.eye(nd)[:1]
-    C = np.vstack(
-        (
-            np.hstack((np.zeros((1, nd)), e1)),
-            np.hstack((e1, np.zeros((1, nd)))),
-            np.hstack((np.zeros((3, nd)), model.inclination_operator([45.0, 30.0, 15.0]))),
-        )
-    )
+    A, B, C, _ = physical_state_space(model, exact_null_space=False)
     _, y, _ = lsim((A, B, C, np.zeros((5, 1))), force, t)
     return y.T
 

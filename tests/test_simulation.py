@@ -27,38 +27,15 @@ from stackercrane import Crane, ParameterError, RayleighDamping
 from stackercrane.forces import piecewise_linear, step
 from stackercrane.simulation import foh_first_order, simulate
 
+from reference.physical import exact_null, physical_state_space
+
 HEIGHTS = [45.0, 30.0, 15.0]
-
-
-def _exact_null(S: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """S with S·1 = 0 restored (removes the rounding residual r = S·1 symmetrically)."""
-    one = np.ones(S.shape[0])
-    m = M @ one
-    mt = m.sum()
-    r = S @ one
-    s = one @ r
-    return S - np.outer(r, m) / mt - np.outer(m, r) / mt + np.outer(m, m) * s / mt**2
 
 
 def physical_system(model, damping=None):
     """A, B of x = [q̇; q] and the output rows [q_1, q̇_1, inclinations]."""
-    n = model.dof
-    M = model.mass_matrix
-    S = _exact_null(model.stiffness_matrix, M)
-    damping = model.damping() if damping is None else damping
-    D = damping.matrix(M, S)
-    Mi = np.linalg.inv(M)
-    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(n), np.zeros((n, n))]])
-    B = np.concatenate((Mi[:, 0], np.zeros(n)))
-    Ci = model.inclination_operator(HEIGHTS)
-    C = np.vstack(
-        (
-            np.concatenate((np.zeros(n), np.eye(n)[0])),
-            np.concatenate((np.eye(n)[0], np.zeros(n))),
-            np.hstack((np.zeros((len(HEIGHTS), n)), Ci)),
-        )
-    )
-    return A, B, C
+    A, B, C, _ = physical_state_space(model, damping, HEIGHTS)
+    return A, B[:, 0], C
 
 
 def _profile(T):
@@ -286,7 +263,7 @@ def test_acceleration_is_the_equation_of_motion_at_samples():
     Psi = model.modes().shapes
     Q, Qd = Psi @ res.modal, Psi @ res.modal_velocity
     M = model.mass_matrix
-    S = _exact_null(model.stiffness_matrix, M)
+    S = exact_null(model.stiffness_matrix, M)
     D = model.damping().matrix(M, S)
     qdd = np.linalg.solve(M, -D @ Qd - S @ Q + np.outer(np.eye(model.dof)[0], u))
     assert _rel(res.acceleration, qdd[0]) < 1e-7

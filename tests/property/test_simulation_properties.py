@@ -14,6 +14,8 @@ from stackercrane import Crane, RayleighDamping
 from stackercrane.forces import piecewise_linear
 from stackercrane.parameters import BottomFrame, LiftingCarriage
 
+from reference.physical import physical_state_space
+
 SETTINGS = settings(max_examples=12, deadline=None)
 
 
@@ -50,21 +52,6 @@ def forces(draw, T):
     return bp, values
 
 
-def _physical(model, damping):
-    n = model.dof
-    M = model.mass_matrix
-    S = model.stiffness_matrix
-    one = np.ones(n)
-    m, r = M @ one, S @ one
-    mt, s = m.sum(), one @ r
-    S = S - np.outer(r, m) / mt - np.outer(m, r) / mt + np.outer(m, m) * s / mt**2
-    D = damping.matrix(M, S)
-    Mi = np.linalg.inv(M)
-    A = np.block([[-Mi @ D, -Mi @ S], [np.eye(n), np.zeros((n, n))]])
-    B = np.concatenate((Mi[:, 0], np.zeros(n)))[:, None]
-    return A, B
-
-
 @SETTINGS
 @given(crane=cranes(), f=forces(T=3.0), a=st.floats(0.0, 0.5), b=st.floats(0.0, 3e-3))
 def test_matches_lsim_on_random_cranes(crane, f, a, b):
@@ -73,15 +60,8 @@ def test_matches_lsim_on_random_cranes(crane, f, a, b):
     t = np.linspace(0.0, 3.0, 301)
     u = piecewise_linear(*f, t)
     res = model.simulate(t, u, heights=[crane.height, 0.5 * crane.height], damping=damping)
-    A, B = _physical(model, damping)
-    n = model.dof
-    C = np.vstack(
-        (
-            np.concatenate((np.zeros(n), np.eye(n)[0])),
-            np.hstack(
-                (np.zeros((2, n)), model.inclination_operator([crane.height, 0.5 * crane.height]))
-            ),
-        )
+    A, B, C, _ = physical_state_space(
+        model, damping, [crane.height, 0.5 * crane.height], velocity=False
     )
     _, y, _ = ss.lsim(ss.StateSpace(A, B, C, np.zeros((3, 1))), u, t)
     # random element layouts (e.g. one 11.5 m element next to 1 m ones) make the
