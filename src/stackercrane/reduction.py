@@ -59,7 +59,14 @@ from scipy.linalg import eigh, solve_continuous_lyapunov, svd
 
 from .frequency import FrequencyResponse, check_frequencies, modal_sum
 from .modal import Modes
-from .statespace import DEFAULT_HEIGHTS, CraneStateSpace, ModalIO, _named, modal_io
+from .statespace import (
+    DEFAULT_HEIGHTS,
+    CraneStateSpace,
+    ModalIO,
+    _named,
+    modal_io,
+    modal_matrices,
+)
 from .validation import ParameterError, check_integer, check_positive, check_real_array
 
 __all__ = [
@@ -267,21 +274,6 @@ def _scaled_flexible(flex: ModalIO) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return A, B, C
 
 
-def _modal_flexible(flex: ModalIO) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Flexible part in the state-space convention x = [ṗ; p] (as statespace.py)."""
-    K = flex.omega.size
-    A = np.zeros((2 * K, 2 * K))
-    A[:K, :K] = -np.diag(flex.damping)
-    A[:K, K:] = -np.diag(flex.omega**2)
-    A[K:, :K] = np.eye(K)
-    B = np.vstack((flex.inputs, np.zeros_like(flex.inputs)))
-    pd = flex.displacement_outputs.shape[0]
-    C = np.zeros((pd + 1, 2 * K))
-    C[:pd, K:] = flex.displacement_outputs
-    C[pd, :K] = flex.displacement_outputs[-1]
-    return A, B, C
-
-
 def _assemble(
     rigid: ModalIO,
     flexible: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
@@ -336,7 +328,7 @@ def modal_truncation(
     io = modal_io(modes, heights, disturbance_heights)
     rigid, flex = _split(io)
     kept = _take_modes(flex, slice(0, k))
-    A, B, C = _modal_flexible(kept)
+    A, B, C = modal_matrices(kept)
     D = np.zeros((C.shape[0], B.shape[1]))
     if static_correction:
         rest = _take_modes(flex, slice(k, None))

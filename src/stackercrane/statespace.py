@@ -314,7 +314,13 @@ class CraneStateSpace:
         return StateSpace(self.A, self.B, self.C, self.D)
 
 
-def _modal_state_space(io: ModalIO, name: str) -> CraneStateSpace:
+def modal_matrices(io: ModalIO) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A, B, C of the modal realisation x = [ṗ; p] (equations 19-20, 24).
+
+    Each mode contributes p̈_j = -c_j ṗ_j - α_j² p_j + b_j·u; the outputs are
+    the displacement outputs of ``io`` read from p, then the velocity output
+    (the last displacement row, the crane position) read from ṗ.
+    """
     K = io.omega.size
     A = np.zeros((2 * K, 2 * K))
     A[:K, :K] = -np.diag(io.damping)
@@ -325,6 +331,12 @@ def _modal_state_space(io: ModalIO, name: str) -> CraneStateSpace:
     C = np.zeros((pd + 1, 2 * K))
     C[:pd, K:] = io.displacement_outputs
     C[pd, :K] = io.displacement_outputs[-1]  # velocity reads ṗ with the position row
+    return A, B, C
+
+
+def _modal_state_space(io: ModalIO, name: str) -> CraneStateSpace:
+    A, B, C = modal_matrices(io)
+    K = io.omega.size
     states = (*(f"pdot_{j}" for j in range(K)), *(f"p_{j}" for j in range(K)))
     return _named(A, B, C, states, io, "modal", name)
 
