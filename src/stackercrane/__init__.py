@@ -14,9 +14,10 @@ Examples
 np.float64(0.0)
 """
 
-from .cases import Case, paper_case
+from importlib import import_module
+from typing import TYPE_CHECKING
+
 from .damping import RayleighDamping, RayleighFit, fit_rayleigh
-from .frequency import FrequencyResponse, frequency_response, static_gain
 from .modal import Modes
 from .multibody import MultiBodyModel
 from .parameters import (
@@ -29,17 +30,54 @@ from .parameters import (
     Material,
     TopGuideFrame,
 )
-from .reduction import (
-    ErrorCurve,
-    ReducedModel,
-    balanced_truncation,
-    error_vs_order,
-    modal_truncation,
-    smallest_order,
-)
-from .simulation import SimulationResult, simulate
-from .statespace import CraneStateSpace, state_space
 from .validation import ParameterError
+
+# The linear-model and simulation layers pull in larger parts of SciPy; they
+# are imported on first use so that ``import stackercrane`` stays quick.
+_LAZY = {
+    "Case": "cases",
+    "paper_case": "cases",
+    "FrequencyResponse": "frequency",
+    "frequency_response": "frequency",
+    "static_gain": "frequency",
+    "ErrorCurve": "reduction",
+    "ReducedModel": "reduction",
+    "balanced_truncation": "reduction",
+    "error_vs_order": "reduction",
+    "modal_truncation": "reduction",
+    "smallest_order": "reduction",
+    "SimulationResult": "simulation",
+    "simulate": "simulation",
+    "CraneStateSpace": "statespace",
+    "state_space": "statespace",
+}
+
+if TYPE_CHECKING:
+    from .cases import Case, paper_case
+    from .frequency import FrequencyResponse, frequency_response, static_gain
+    from .reduction import (
+        ErrorCurve,
+        ReducedModel,
+        balanced_truncation,
+        error_vs_order,
+        modal_truncation,
+        smallest_order,
+    )
+    from .simulation import SimulationResult, simulate
+    from .statespace import CraneStateSpace, state_space
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
 
 __version__ = "0.1.0"
 

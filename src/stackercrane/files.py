@@ -6,7 +6,10 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_text"]
+__all__ = ["FIGURE_FORMATS", "atomic_write", "atomic_write_text"]
+
+#: file formats in which figures can be written (by suffix)
+FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
 def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], object]) -> Path:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_write_text
+from .files import FIGURE_FORMATS, atomic_write_text
 from .modal import Modes
 from .parameters import Crane
 from .validation import ParameterError, check_integer, check_positive, check_real_array
@@ -47,7 +47,7 @@ __all__ = [
 ]
 
 #: figure formats :func:`generate_report` can write
-FORMATS = ("png", "svg", "pdf")
+FORMATS = FIGURE_FORMATS
 
 _A = "\u03b1"  # Greek alpha (natural frequency), kept out of the source for the linter
 _DASH = "\u2013"  # en dash, for ranges

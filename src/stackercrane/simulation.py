@@ -69,7 +69,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.fft import irfft, next_fast_len, rfft
 from scipy.linalg import expm, schur
-from scipy.signal import lfilter
 
 from .damping import RayleighDamping
 from .files import atomic_write
@@ -365,7 +364,7 @@ def _run_state(s: _States, i: int, u: np.ndarray, u_complex: np.ndarray) -> np.n
     else:
         g1, g0, mu, y0 = s.g1[i], s.g0[i], s.mu[i], s.y0[i]
         x = u_complex
-    y, _ = lfilter(np.array([g1, g0]), np.array([1.0, -mu]), x, zi=np.array([y0 - g1 * u[0]]))
+    y, _ = _lfilter(np.array([g1, g0]), np.array([1.0, -mu]), x, zi=np.array([y0 - g1 * u[0]]))
     return y
 
 
@@ -508,7 +507,7 @@ def simulate(
     mu0 = float(np.exp(z0[0]))
     w0 = h * float(_phi(z0, "phi1-phi2")[0])
     w1 = h * float(_phi(z0, "phi2")[0])
-    vel0, _ = lfilter(
+    vel0, _ = _lfilter(
         np.array([b[0] * w1, b[0] * w0]), np.array([1.0, -mu0]), u, zi=[pd0[0] - b[0] * w1 * u[0]]
     )
     inc = h * float(_phi(z0, "phi1")[0]) * vel0[:-1] + b[0] * h**2 * (
@@ -614,7 +613,7 @@ def _near_critical_mode(
     e0 = Z.conj().T @ G0
     e1 = Z.conj().T @ G1
     w_init = Z.conj().T @ np.array([alpha * p0, v0])
-    w2, _ = lfilter(
+    w2, _ = _lfilter(
         np.array([e1[1], e0[1]]),
         np.array([1.0, -T[1, 1]]),
         u.astype(complex),
@@ -623,7 +622,7 @@ def _near_critical_mode(
     r = np.empty(u.size, dtype=complex)
     r[0] = w_init[0]
     r[1:] = T[0, 1] * w2[:-1] + e0[0] * u[:-1] + e1[0] * u[1:]
-    w1 = lfilter(np.array([1.0]), np.array([1.0, -T[0, 0]]), r)
+    w1 = _lfilter(np.array([1.0]), np.array([1.0, -T[0, 0]]), r)
     s0 = (Z[0, 0] * w1 + Z[0, 1] * w2).real
     s1 = (Z[1, 0] * w1 + Z[1, 1] * w2).real
     return s0 / alpha, s1
@@ -679,3 +678,10 @@ def simulate_many(
 ) -> tuple[SimulationResult, ...]:
     """:func:`simulate` for several models (e.g. load positions) with the same input."""
     return tuple(simulate(m, time, force, **kwargs) for m in models)
+
+
+def _lfilter(b: np.ndarray, a: np.ndarray, x: np.ndarray, zi: np.ndarray | None = None):
+    """:func:`scipy.signal.lfilter`, imported on first use (scipy.signal is slow to import)."""
+    from scipy.signal import lfilter
+
+    return lfilter(b, a, x) if zi is None else lfilter(b, a, x, zi=zi)

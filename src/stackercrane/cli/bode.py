@@ -9,9 +9,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..frequency import frequency_response
-from ..plotting import save_figure
-from ..plotting.frequency import bode_figure
 from ._common import CliError, add_crane_arguments, crane_from_args, parse_float_list
 
 CSV_NAME = "bode.csv"
@@ -56,6 +53,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``stackercrane bode``."""
+    from ..frequency import frequency_response
+    from ..plotting import save_figure  # matplotlib is imported only when needed
+    from ..plotting.frequency import bode_figure
+
     heights = parse_float_list(args.heights, "--heights")
     if not (math.isfinite(args.fmin) and math.isfinite(args.fmax)) or not (
         0.0 < args.fmin < args.fmax

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..report import FORMATS, generate_report
+from ..files import FIGURE_FORMATS as FORMATS
 from ._common import CliError, add_crane_arguments, crane_from_args
 
 
@@ -53,6 +53,8 @@ def _progress(step: int, total: int, label: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``stackercrane report``."""
+    from ..report import generate_report  # matplotlib is imported only when needed
+
     formats = _formats(args.format)
     crane = crane_from_args(args)
     report = generate_report(crane, args.out, formats=formats, progress=_progress)
