@@ -357,3 +357,30 @@ def test_bad_options_are_refused():
         simulate(model, t, u, initial_displacement=np.zeros(3))
     with pytest.raises(ParameterError, match="damping"):
         simulate(model, t, u, damping=0.1)
+
+
+@pytest.mark.parametrize(
+    ("elements", "modes"), [((1, 3, 6), None), ((4, 12, 30), 11), ((16, 48, 120), 11)]
+)
+def test_against_lsim_on_the_exported_modal_state_space(elements, modes):
+    """scipy's lsim on the library's exported (modal) state space, paper's damping.
+
+    lsim discretises the whole system with one matrix exponential, which loses
+    accuracy on the stiff, heavily damped high modes of fine models (1e-8 at
+    N_d = 48 with all modes); with the same leading modes kept on both sides
+    the two agree to rounding, and with all modes on a coarse model too.
+    """
+    from stackercrane.statespace import state_space
+
+    model = Crane().model(elements=elements)
+    kept = model.modes(modes)
+    exported = state_space(model, heights=HEIGHTS, coordinates="modal", modes=kept)
+    t = np.linspace(0.0, 10.0, 2001)
+    u = piecewise_linear(*_profile(10.0), t)
+    res = simulate(model, t, u, heights=HEIGHTS, modes=kept)
+    _, y, _ = ss.lsim(exported.to_scipy(), u, t)
+    names = exported.output_names
+    assert _rel(res.position, y[:, names.index("position")]) < 1e-10
+    assert _rel(res.velocity, y[:, names.index("velocity")]) < 1e-10
+    for i, h in enumerate(HEIGHTS):
+        assert _rel(res.inclination[i], y[:, names.index(f"inclination_{h:g}")]) < 1e-10
