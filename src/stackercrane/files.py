@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -21,6 +22,8 @@ def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], object])
     is left as it was.
     """
     path = Path(path)
+    if not path.parent.is_dir():
+        raise FileNotFoundError(errno.ENOENT, "no such folder", str(path.parent))
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
     try:
         writer(tmp)
