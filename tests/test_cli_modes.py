@@ -80,7 +80,7 @@ def test_bad_config_value_exits_2(tmp_path):
 
 def test_output_into_a_missing_folder_names_the_folder(tmp_path):
     target = tmp_path / "missing" / "x.csv"
-    res = run_cli("simulate", "--duration", "1", "--out", str(target))
+    res = run_cli("simulate", "--duration", "2", "--out", str(target))
     assert res.returncode == 2
     assert "no such folder" in res.stderr and str(target.parent) in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
