@@ -212,8 +212,7 @@ def flexibility_factor(model: MultiBodyModel) -> tuple[np.ndarray, np.ndarray]:
         The rigid mode in mass-weighted coordinates.
     """
     m = model.node_masses
-    J = model.hinge_influence(model.node_heights)
-    J[0, :] = 0.0
+    J = model.node_influence
     u0 = np.sqrt(m / m.sum())
     inv_sqrt_s = 1.0 / np.sqrt(model.hinge_stiffness)
     A = _complement_basis_apply(u0, np.sqrt(m)[:, None] * J) * inv_sqrt_s[None, :]

@@ -141,12 +141,21 @@ class MultiBodyModel:
         return np.maximum(z - self.hinge_heights[None, :], 0.0)
 
     @cached_property
+    def node_influence(self) -> np.ndarray:
+        """J with J[i, k] = max(z_i - h_k, 0), node displacement per hinge rotation (m/rad).
+
+        Shape (N_d, n); row 0 (the bottom frame, which the hinges do not move) is zero.
+        """
+        J = self.hinge_influence(self.node_heights)
+        J[0, :] = 0.0
+        return J
+
+    @cached_property
     def kinematic_matrix(self) -> np.ndarray:
         """E with q = E r, r = [q_1, δ_0, ..., δ_{n-1}] (lower triangular), shape (N_d, N_d)."""
         E = np.empty((self.dof, self.dof))
         E[:, 0] = 1.0
-        E[:, 1:] = self.hinge_influence(self.node_heights)
-        E[0, 1:] = 0.0
+        E[:, 1:] = self.node_influence
         return E
 
     @cached_property
@@ -233,12 +242,6 @@ class MultiBodyModel:
             return F
         return force * self.displacement_operator([height])[0]
 
-    @cached_property
-    def _node_influence(self) -> np.ndarray:
-        J = self.hinge_influence(self.node_heights)
-        J[0, :] = 0.0
-        return J
-
     def static_deflection(self, force: object) -> np.ndarray:
         """Static displacements q (m) under a generalised force, bottom frame held.
 
@@ -263,7 +266,7 @@ class MultiBodyModel:
             raise ParameterError("force", f"must have N_d = {self.dof} rows, got shape {F.shape}")
         if not np.all(np.isfinite(F)):
             raise ParameterError("force", "must be finite")
-        J = self._node_influence
+        J = self.node_influence
         moments = J.T @ F
         rotations = moments / (
             self.hinge_stiffness if F.ndim == 1 else self.hinge_stiffness[:, None]

@@ -108,18 +108,7 @@ def _check_method(method: object) -> str:
 
 def _split(io: ModalIO) -> tuple[ModalIO, ModalIO]:
     """The rigid-mode part and the flexible part of the modal coefficients."""
-
-    def take(idx: slice) -> ModalIO:
-        return ModalIO(
-            heights=io.heights,
-            disturbance_heights=io.disturbance_heights,
-            inputs=io.inputs[idx],
-            displacement_outputs=io.displacement_outputs[:, idx],
-            omega=io.omega[idx],
-            damping=io.damping[idx],
-        )
-
-    return take(slice(0, 1)), take(slice(1, None))
+    return _take_modes(io, slice(0, 1)), _take_modes(io, slice(1, None))
 
 
 @dataclass(frozen=True, eq=False)
@@ -348,6 +337,7 @@ def modal_truncation(
 
 
 def _take_modes(flex: ModalIO, idx: slice) -> ModalIO:
+    """The modal coefficients of the modes selected by ``idx``."""
     return ModalIO(
         heights=flex.heights,
         disturbance_heights=flex.disturbance_heights,
