@@ -77,12 +77,40 @@ LEG_FIELDS = (
     "peak_force",  # N
     "rms_force",  # N
     "peak_power",  # travel drive, W
+    "peak_foot_moment",  # |bending moment| at the mast foot, N·m
+    "peak_foot_shear",  # |shear force| at the mast foot, N
+    "peak_foot_stress",  # |extreme-fibre stress| M/W at the mast foot, Pa (nan without W)
+    "min_lift_margin",  # min over the wheels of load / static load (<= 0: a wheel lifts)
+    "peak_traction",  # |F| / (μ N_drive) (inf: the driven wheels lift)
+    "peak_moments",  # (..., k) |bending moment| at every height of the rack's loads, N·m
+    "peak_stresses",  # (..., k) |stress| there, Pa
+)
+#: leg quantities that are the worst of a cycle's legs by their minimum (the others by maximum)
+_SMALLEST = ("min_lift_margin",)
+#: leg quantities whose cycle value is the worst of its legs
+WORST_FIELDS = (
+    "peak_force",
+    "peak_power",
+    "peak_foot_moment",
+    "peak_foot_shear",
+    "peak_foot_stress",
+    "min_lift_margin",
+    "peak_traction",
+    "peak_moments",
+    "peak_stresses",
 )
 
 
 @dataclass(frozen=True, eq=False)
 class Legs:
-    """Quantities of many legs (arrays of one shape, module :data:`LEG_FIELDS`)."""
+    """Quantities of many legs (arrays of one shape, module :data:`LEG_FIELDS`).
+
+    The structural peaks are those of :class:`.engine.MoveBatch` (during the
+    move and its free decay up to the fork-ready time); ``peak_moments`` and
+    ``peak_stresses`` have a trailing axis over the heights of the rack's
+    loads (the mast foot first).  Legs that are not simulated on the mast
+    (the ``cascade`` loop) carry nan there.
+    """
 
     time: np.ndarray
     motion_end: np.ndarray
@@ -93,6 +121,13 @@ class Legs:
     peak_force: np.ndarray
     rms_force: np.ndarray
     peak_power: np.ndarray
+    peak_foot_moment: np.ndarray
+    peak_foot_shear: np.ndarray
+    peak_foot_stress: np.ndarray
+    min_lift_margin: np.ndarray
+    peak_traction: np.ndarray
+    peak_moments: np.ndarray
+    peak_stresses: np.ndarray
 
     def __repr__(self) -> str:
         return concise_repr(self, shape=self.time.shape)
@@ -112,6 +147,8 @@ class _Context:
         modes: int,
         cascade: object = None,
         fastest_samples: int | None = None,
+        heights: object = (),
+        wheels: object = None,
     ) -> None:
         rack.for_crane(crane)
         self.modes = modes
@@ -129,7 +166,11 @@ class _Context:
         lc = crane.lifting_carriage
         self.rack = rack
         self.crane = {True: crane, False: replace(crane, lifting_carriage=replace(lc, payload=0.0))}
-        self.mech = {k: engine.mechanics(c, modes) for k, c in self.crane.items()}
+        self.mech = {
+            k: engine.mechanics(c, modes, (0.0, *np.atleast_1d(heights)), wheels)
+            for k, c in self.crane.items()
+        }
+        self.heights = self.mech[True].loads.heights
         shared: dict = {}  # the unit shaper designs, shared by the two planners
         self.plan = {k: Planner(c, rack, shapers=shared) for k, c in self.crane.items()}
         self._rigid_travel: dict[tuple[bool, float], tuple[float, ...]] = {}
@@ -190,6 +231,7 @@ class _Context:
                 peak_force=b.peak_force[sl],
                 rms_force=b.rms_force[sl],
                 peak_power=b.peak_power[sl],
+                **_structure_fields(b, sl),
             )
         if interpolate:
             out["fastest"] = self._interpolated(hoist, dist, laden)
@@ -219,7 +261,15 @@ class _Context:
         travel = np.array([tr.end_time for tr in self.plan[laden].travels("fastest", grid, hoist)])
 
         def at(values: np.ndarray) -> np.ndarray:
-            return PchipInterpolator(grid, values)(dist)
+            finite = np.isfinite(values)
+            if np.all(finite):
+                return PchipInterpolator(grid, values)(dist)
+            # a lifted drive wheel (inf) or no section modulus (nan) at a grid distance:
+            # interpolated between finite values, and not finite where a bracketing one is not
+            out = PchipInterpolator(grid, np.where(finite, values, 0.0))(dist)
+            i = np.clip(np.searchsorted(grid, dist), 1, grid.size - 1)
+            bad = ~(finite[i] & finite[i - 1])
+            return np.where(bad, np.maximum(values[i], values[i - 1]), out)
 
         out = {f: at(getattr(legs, f)) for f in LEG_FIELDS}
         out["motion_end"] = np.maximum(np.maximum(at(travel), 0.0), t_h)
@@ -245,8 +295,9 @@ class _Context:
             for d in dist
         ]
         col = {k: np.array([r[k] for r in rows]) for k in rows[0]} if rows else {}
+        k = self.heights.size
         if not rows:
-            return Legs(**{k: np.zeros(0) for k in LEG_FIELDS})
+            return Legs(**{f: np.zeros((0, k) if f in _PER_HEIGHT else 0) for f in LEG_FIELDS})
         te = _electric(
             col["travel_positive"],
             col["travel_negative"],
@@ -266,6 +317,11 @@ class _Context:
             peak_force=col["peak_force"],
             rms_force=col["rms_force"],
             peak_power=col["peak_power"],
+            # the closed loop's structure is not part of the leg (not simulated on the mast)
+            **{
+                f: np.full((dist.size, k) if f in _PER_HEIGHT else dist.size, np.nan)
+                for f in _STRUCTURE
+            },
         )
 
     def _rigid(self, hoist, dist: np.ndarray, laden: bool) -> Legs:
@@ -277,7 +333,10 @@ class _Context:
         g = float(crane.model_options.gravity_acceleration)
         drive = self.rack.drive
         t_h = hoist.duration if hoist.n_segments else 0.0
-        res = {k: np.zeros(dist.size) for k in LEG_FIELDS}
+        lr = self.mech[laden].loads
+        k = lr.count
+        res = {f: np.zeros((dist.size, k) if f in _PER_HEIGHT else dist.size) for f in LEG_FIELDS}
+        res["min_lift_margin"][:] = 1.0
         if t_h > 0:
             th = np.linspace(0.0, t_h, 4001)
             ph = mc * (g + hoist.acceleration(th)) * hoist.velocity(th)
@@ -308,6 +367,10 @@ class _Context:
                 res["peak_force"][j] = peak
                 res["rms_force"][j] = math.sqrt(f2 / max(res["time"][j], 1e-300))
                 res["peak_power"][j] = pp
+                for f, v in _rigid_structure(lr, mc, m, tr, hoist, tt).items():
+                    res[f][j] = v
+        res["peak_stresses"] = res["peak_moments"] / lr.section_modulus[None, :]
+        res["peak_foot_stress"] = res["peak_stresses"][:, 0].copy()
         res["travel_energy"] = _electric(tp, tn, drive.travel_efficiency, drive.recovery)
         res["hoist_energy"] = np.full(
             dist.size, _electric(hp, hn, drive.hoist_efficiency, drive.recovery)
@@ -320,6 +383,66 @@ def _trapz(y: np.ndarray, x: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
 
 
+#: the structural leg quantities, and those with a trailing axis over the heights
+_STRUCTURE = LEG_FIELDS[9:]
+_PER_HEIGHT = ("peak_moments", "peak_stresses")
+
+
+def _structure_fields(b: engine.MoveBatch, sl: slice) -> dict[str, np.ndarray]:
+    """The structural leg quantities of the moves ``sl`` of a batch."""
+    return {
+        "peak_foot_moment": b.peak_moment[sl, 0],
+        "peak_foot_shear": b.peak_shear[sl, 0],
+        "peak_foot_stress": b.peak_stress[sl, 0],
+        "min_lift_margin": b.min_lift_margin[sl],
+        "peak_traction": b.peak_traction[sl],
+        "peak_moments": b.peak_moment[sl],
+        "peak_stresses": b.peak_stress[sl],
+    }
+
+
+def _rigid_structure(lr, mc: float, m: float, tr, hoist, tt: float) -> dict[str, object]:
+    """Peaks of a rigid mast's loads on 4001 samples of its travel (the move's maps, η = 0).
+
+    With the mast rigid every node and the carriage accelerate with the
+    frame: M(z) = moment_frame a - [h > z] m_c (h - z) a and the wheel loads
+    likewise (:class:`.engine.LoadRows`), the drive force m a.
+    """
+    t = np.linspace(0.0, tt, 4001)
+    a, _v = tr.kinematics(t)
+    h = np.asarray(hoist.position(t), dtype=np.float64) if hoist.n_segments else None
+    if h is None:
+        h = np.full(t.size, float(hoist.rest_position))
+    z = lr.heights
+    on = h[:, None] > z[None, :]
+    moment = a[:, None] * (lr.moment_frame[None] - np.where(on, mc * (h[:, None] - z), 0.0))
+    shear = a[:, None] * (lr.shear_frame[None] - np.where(on, mc, 0.0))
+    front0, rear0 = lr.static(mc)
+    df = a * (lr.front_frame - mc * (lr.lever_offset + h) / lr.wheelbase)
+    front, rear = front0 + df, rear0 - df
+    n_drive = lr.drive[0] * front + lr.drive[1] * rear
+    with np.errstate(divide="ignore", invalid="ignore"):
+        util = np.where(n_drive > 0.0, np.abs(m * a) / (lr.friction * n_drive), np.inf)
+    pm = np.max(np.abs(moment), axis=0)
+    ps = pm / lr.section_modulus
+    return {
+        "peak_foot_moment": pm[0],
+        "peak_foot_shear": float(np.max(np.abs(shear[:, 0]))),
+        "peak_foot_stress": ps[0],
+        "min_lift_margin": float(min(np.min(front) / front0, np.min(rear) / rear0)),
+        "peak_traction": float(np.max(util)),
+        "peak_moments": pm,
+        "peak_stresses": ps,
+    }
+
+
+def _worst(field_name: str, values: Sequence[np.ndarray]) -> np.ndarray:
+    """The worst of a cycle's legs for a quantity of :data:`WORST_FIELDS`."""
+    if field_name in _SMALLEST:
+        return np.minimum.reduce(list(values))
+    return np.maximum.reduce(list(values))
+
+
 def _combine(legs: Sequence[Legs], handling: float) -> dict[str, np.ndarray]:
     """A cycle from its legs: times and energies add, peaks are the largest, RMS over the cycle."""
     t = sum(leg.time for leg in legs) + handling
@@ -329,8 +452,7 @@ def _combine(legs: Sequence[Legs], handling: float) -> dict[str, np.ndarray]:
         "energy": sum(leg.energy for leg in legs),
         "travel_energy": sum(leg.travel_energy for leg in legs),
         "hoist_energy": sum(leg.hoist_energy for leg in legs),
-        "peak_force": np.maximum.reduce([leg.peak_force for leg in legs]),
-        "peak_power": np.maximum.reduce([leg.peak_power for leg in legs]),
+        **{f: _worst(f, [getattr(leg, f) for leg in legs]) for f in WORST_FIELDS},
         "worst_waiting": np.maximum.reduce([leg.waiting for leg in legs]),
     }
     sq = sum(leg.rms_force**2 * leg.time for leg in legs)
@@ -362,6 +484,13 @@ class RackCycles:
     rack : Rack
     samples : int
         Pairs of compartments of the dual-command estimate.
+    heights : ndarray
+        Heights of the internal forces in m (the mast foot first): the
+        trailing axis of ``peak_moments`` and ``peak_stresses``.
+    traction : bool
+        Whether the traction is checked as a constraint of the cycles
+        (:func:`rack_cycles`'s ``traction``; the summary then counts the
+        compartments whose single cycle slips).
     """
 
     strategies: tuple[str, ...]
@@ -370,6 +499,8 @@ class RackCycles:
     fem: dict[str, dict[str, float]] = field(default_factory=dict)
     rack: object = None
     samples: int = 0
+    heights: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    traction: bool = False
 
     def mean_single(self, strategy: str) -> float:
         """Mean single-command cycle time over all compartments, s."""
@@ -403,6 +534,7 @@ class RackCycles:
                 "rms_drive_force_n": float(np.sqrt(np.mean(single["rms_force"] ** 2))),
                 "peak_drive_power_w": float(np.max(single["peak_power"])),
             }
+            row.update(self._structure_summary(single))
             if s in self.dual:
                 d = self.dual[s]
                 row.update(
@@ -435,6 +567,37 @@ class RackCycles:
                 )
         return out
 
+    def _structure_summary(self, single: dict[str, np.ndarray]) -> dict[str, float]:
+        """The structure's worst values over the rack (only finite numbers are given)."""
+        from ...core.signals import signal_label
+
+        out: dict[str, float] = {}
+
+        def put(key: str, value: float) -> None:
+            if math.isfinite(value):
+                out[key] = float(value)
+
+        if "peak_foot_moment" not in single:
+            return out
+        put("peak_foot_moment_nm", float(np.max(single["peak_foot_moment"])))
+        put("peak_foot_shear_n", float(np.max(single["peak_foot_shear"])))
+        put("peak_foot_stress_pa", float(np.max(single["peak_foot_stress"])))
+        for i, h in enumerate(self.heights[1:], start=1):
+            label = signal_label(float(h))
+            put(f"peak_moment_{label}_nm", float(np.max(single["peak_moments"][..., i])))
+            put(f"peak_stress_{label}_pa", float(np.max(single["peak_stresses"][..., i])))
+        margin = single["min_lift_margin"]
+        put("min_lift_margin", float(np.min(margin)))
+        if np.all(np.isfinite(margin)):
+            out["wheel_lift_compartments"] = float(np.sum(margin <= 0.0))
+        util = single["peak_traction"]
+        put("peak_traction_utilisation", float(np.max(util)))
+        if self.traction and not np.any(np.isnan(util)):
+            slips = util > 1.0  # inf: the driven wheels lift
+            out["traction_violation_compartments"] = float(np.sum(slips))
+            out["traction_violation_fraction"] = float(np.mean(slips))
+        return out
+
     def __repr__(self) -> str:
         return concise_repr(
             self,
@@ -459,6 +622,8 @@ def rack_cycles(
     cascade: object = None,
     fastest_samples: int | None = None,
     workers: int = 1,
+    heights: object = (),
+    traction: object = False,
 ) -> RackCycles:
     """Every cycle of ``crane`` in ``rack`` for each strategy (module notes).
 
@@ -493,6 +658,15 @@ def rack_cycles(
         distance.
     workers : int
         Local worker processes for the fastest moves' linear programs (>= 1).
+    heights : sequence of float
+        Heights in m of the internal forces besides the mast foot (default
+        none: the foot only).
+    traction : bool or WheelLoads
+        Check the traction as a constraint: every leg whose drive force
+        exceeds μ × the driven wheel load (:mod:`stackercrane.structure.wheel_loads`)
+        is counted in the summary (``traction_violation_compartments``); True:
+        the crane's ``[bottom_frame]``, a WheelLoads: that geometry and μ
+        (also for the wheel loads).  The moves are not changed.
 
     Returns
     -------
@@ -516,7 +690,10 @@ def rack_cycles(
         None if fastest_samples is None else check_integer("fastest_samples", fastest_samples, 4)
     )
     n_workers = check_integer("workers", workers, 1)
-    ctx = _Context(crane, rack, check_integer("modes", modes, 1), cascade, samples_f)
+    wheels, check_traction = _traction_option(traction)
+    ctx = _Context(
+        crane, rack, check_integer("modes", modes, 1), cascade, samples_f, heights, wheels
+    )
     if "fastest" in names:
         x0 = float(rack.io[0])
         xs = rack.column_positions
@@ -570,8 +747,8 @@ def rack_cycles(
         retrieval = _combine([grid[("out", False)], grid[("back", True)]], hand)
         single[s] = {
             k: 0.5 * (storage[k] + retrieval[k])
-            if k not in ("peak_force", "peak_power", "worst_waiting")
-            else np.maximum(storage[k], retrieval[k])
+            if k not in (*WORST_FIELDS, "worst_waiting")
+            else _worst(k, (storage[k], retrieval[k]))
             for k in storage
         }
     dual: dict[str, dict[str, float]] = {}
@@ -639,7 +816,18 @@ def rack_cycles(
                 "single_energy": float(0.5 * (c1["energy"][0] + c2["energy"][0])),
                 "double_energy": float(dd["energy"][0]),
             }
-    return RackCycles(all_names, single, dual, fem, rack, samples)
+    return RackCycles(all_names, single, dual, fem, rack, samples, ctx.heights, check_traction)
+
+
+def _traction_option(traction: object) -> tuple[object, bool]:
+    """(wheel geometry or None for the crane's, whether to check) of ``traction=``."""
+    from ...structure.wheel_loads import WheelLoads
+
+    if traction is True or traction is False:
+        return None, bool(traction)
+    if isinstance(traction, WheelLoads):
+        return traction, True
+    raise ParameterError("traction", "must be True, False or a WheelLoads", traction)
 
 
 def mean_cycle_time(

@@ -68,7 +68,7 @@ layers"), so that a rename there is a change here only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -106,7 +106,7 @@ KEEP_CANDIDATES = 8
 
 # ------------------------------------------------------------------ calls into the lower layers
 def _bare_system(crane: Crane, modes: int):
-    """(modes of the mast without the carriage, its damping, the carriage field, its mass)."""
+    """(modes of the mast without the carriage, damping, carriage field, mass, model)."""
     from ...response.hoisting import CarriageField, mast_without_carriage
 
     bare = mast_without_carriage(crane)
@@ -119,7 +119,44 @@ def _bare_system(crane: Crane, modes: int):
     md = full.truncated(modes) if modes < available else full
     shapes = np.asarray(md.shapes, dtype=np.float64)
     field = CarriageField.from_shapes(bare.node_heights, shapes)
-    return md, bare.damping(), field, float(bare.total_mass)
+    return md, bare.damping(), field, float(bare.total_mass), bare
+
+
+def _load_rows(bare, shapes: np.ndarray, heights: np.ndarray, wheels: object) -> LoadRows:
+    """The maps of :func:`stackercrane.structure.loads.moving_mass_signals` on η̈, a and a_c."""
+    from ...structure.internal_forces import internal_forces
+    from ...structure.wheel_loads import WheelLoads, wheel_load_maps
+
+    z = np.asarray(heights, dtype=np.float64)
+    forces = internal_forces(bare, z)
+    m = np.asarray(bare.node_masses, dtype=np.float64)
+    zn = np.asarray(bare.node_heights, dtype=np.float64)
+    lever = np.clip(zn[None, :] - z[:, None], 0.0, None)
+    lever[:, 0] = 0.0  # the frame is below every cut
+    above = ((zn[None, :] > z[:, None]) & (np.arange(zn.size) > 0)[None, :]).astype(float)
+    wm = wheel_load_maps(bare, WheelLoads.of(bare.crane) if wheels is None else wheels)
+    w = wm.wheels
+    L = w.wheelbase
+    g = float(bare.gravity_acceleration)
+    return LoadRows(
+        heights=z,
+        section_modulus=np.asarray(forces.section_modulus, dtype=np.float64),
+        moment_modes=-(lever * m) @ shapes,
+        moment_frame=-(lever * m).sum(axis=1),
+        shear_modes=-(above * m) @ shapes,
+        shear_frame=-(above * m).sum(axis=1),
+        front_modes=wm.acceleration[0] @ shapes,
+        front_frame=float(np.sum(wm.acceleration[0])),
+        front_sway=wm.displacement[0] @ (shapes - shapes[:1]),
+        wheelbase=L,
+        lever_offset=float(w.mast_foot_height),
+        gravity=g,
+        static_front=float(wm.static[0]),
+        static_rear=float(wm.static[1]),
+        mast_offset=float(w.mast_offset),
+        friction=float(w.friction_coefficient),
+        drive=np.asarray(wm.drive_rows, dtype=np.float64),
+    )
 
 
 def _lift(hoist: Profile):
@@ -296,6 +333,87 @@ def _travel(item: object) -> Travel:
 
 # ------------------------------------------------------------------ mechanics
 @dataclass(frozen=True, eq=False)
+class LoadRows:
+    """The structural outputs' maps of one crane (moving-mass model, SI units).
+
+    The d'Alembert free body of :func:`stackercrane.structure.loads.moving_mass_signals`
+    with the node accelerations q̈ = Ψ η̈ + a 1 of the drive-held frame and the
+    carriage (mass m_c, absolute horizontal acceleration a_c) at h:
+
+        M(z) = moment_modesᵀη̈ + moment_frame a - [h > z] m_c a_c (h - z),
+        V(z) = shear_modesᵀη̈ + shear_frame a - [h > z] m_c a_c,
+        N_front = N_front,0 + front_modesᵀη̈ + front_frame a + front_swayᵀη
+                  + (-m_c (y_foot + h) a_c + g m_c φ(h)ᵀη) / L,
+
+    N_rear = N_front,0 + N_rear,0 - N_front (their sum is the weight).
+
+    Attributes
+    ----------
+    heights : ndarray, shape (k,)
+        Heights of the internal forces, m (the mast foot first).
+    section_modulus : ndarray, shape (k,)
+        Elastic section modulus there, m³ (nan where a section has none).
+    moment_modes, shear_modes : ndarray, shape (k, K)
+        N·m and N per unit modal acceleration.
+    moment_frame, shear_frame : ndarray, shape (k,)
+        N·m and N per m/s² of frame acceleration.
+    front_modes : ndarray, shape (K,)
+        Front wheel load per unit modal acceleration.
+    front_frame : float
+        Front wheel load per m/s² of frame acceleration, N s²/m.
+    front_sway : ndarray, shape (K,)
+        Front wheel load per modal coordinate (the weights' shift), N.
+    wheelbase, lever_offset : float
+        L and the mast foot's height above the rail, m.
+    gravity : float
+        g, m/s².
+    static_front, static_rear : float
+        Static wheel loads of the mast without the carriage, N.
+    mast_offset : float
+        e, m.
+    friction : float
+        μ of the drive wheels.
+    drive : ndarray, shape (2,)
+        Weights of (front, rear) in the driven wheel load.
+    """
+
+    heights: np.ndarray
+    section_modulus: np.ndarray
+    moment_modes: np.ndarray
+    moment_frame: np.ndarray
+    shear_modes: np.ndarray
+    shear_frame: np.ndarray
+    front_modes: np.ndarray
+    front_frame: float
+    front_sway: np.ndarray
+    wheelbase: float
+    lever_offset: float
+    gravity: float
+    static_front: float
+    static_rear: float
+    mast_offset: float
+    friction: float
+    drive: np.ndarray
+
+    def __repr__(self) -> str:
+        return concise_repr(self, "heights", "friction")
+
+    @property
+    def count(self) -> int:
+        """Heights k of the internal forces."""
+        return int(self.heights.size)
+
+    def static(self, mc: float) -> tuple[float, float]:
+        """Static (front, rear) wheel loads with the carriage of mass ``mc`` (kg) on, N."""
+        g, L = self.gravity, self.wheelbase
+        shift = g * mc * self.mast_offset / L
+        return (
+            self.static_front + 0.5 * g * mc + shift,
+            self.static_rear + 0.5 * g * mc - shift,
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class Mechanics:
     """Modal data of one crane (with or without its payload) for the propagation (SI units).
 
@@ -316,6 +434,8 @@ class Mechanics:
         Rayleigh coefficients a (1/s) and b (s).
     gravity : float
         m/s².
+    loads : LoadRows or None
+        The structural outputs (None: none).
     """
 
     omega: np.ndarray
@@ -326,6 +446,7 @@ class Mechanics:
     a_mass: float
     b_stiff: float
     gravity: float
+    loads: LoadRows | None = None
 
     def __repr__(self) -> str:
         return concise_repr(self, "omega", "mc", "m_bare")
@@ -382,7 +503,7 @@ class Mechanics:
         ac_y = np.einsum("nk,nkj->nj", phi, acc_y) + g_y
         ac_a = 1.0 + np.einsum("nk,nk->n", phi, acc_a)
         zeros = np.zeros((n, K))
-        return {
+        out = {
             "A": A,
             "b": b,
             "fork_y": np.concatenate((phi, zeros), axis=1),
@@ -392,6 +513,31 @@ class Mechanics:
             "ac_a": ac_a,
             "slope_y": np.concatenate((d1, zeros), axis=1),
         }
+        if self.loads is not None:
+            out["load_y"], out["load_a"] = self._load_coefficients(h, out, acc_y, acc_a)
+        return out
+
+    def _load_coefficients(self, h, co: dict, acc_y, acc_a) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (n, 2k + 1, 2K) on y and (n, 2k + 1) on a of M(z), V(z), N_front - N_front,0."""
+        lr = self.loads
+        mc = self.mc
+        on = h[:, None] > lr.heights[None, :]  # (n, k) the carriage above the cut
+        arm = np.where(on, mc * (h[:, None] - lr.heights[None, :]), 0.0)
+        onm = np.where(on, mc, 0.0)
+        ac_y, ac_a = co["ac_y"], co["ac_a"]
+        mom_y = np.einsum("ik,nkm->nim", lr.moment_modes, acc_y) - arm[:, :, None] * ac_y[:, None]
+        mom_a = acc_a @ lr.moment_modes.T + lr.moment_frame[None] - arm * ac_a[:, None]
+        sh_y = np.einsum("ik,nkm->nim", lr.shear_modes, acc_y) - onm[:, :, None] * ac_y[:, None]
+        sh_a = acc_a @ lr.shear_modes.T + lr.shear_frame[None] - onm * ac_a[:, None]
+        lever = mc * (lr.lever_offset + h) / lr.wheelbase  # (n,)
+        K = self.omega.size
+        sway = np.concatenate((lr.front_sway, np.zeros(K)))
+        fr_y = np.einsum("k,nkm->nm", lr.front_modes, acc_y) + sway[None]
+        fr_y += -lever[:, None] * ac_y + (lr.gravity * mc / lr.wheelbase) * co["fork_y"]
+        fr_a = acc_a @ lr.front_modes + lr.front_frame - lever * ac_a
+        rows_y = np.concatenate((mom_y, sh_y, fr_y[:, None]), axis=1)
+        rows_a = np.concatenate((mom_a, sh_a, fr_a[:, None]), axis=1)
+        return rows_y, rows_a
 
     def final_modes(self, h_end: float):
         """Free decay with the carriage at rest at ``h_end`` (m): modes of (Λ, I + m_c φφᵀ).
@@ -410,9 +556,37 @@ class Mechanics:
         return omega, self.a_mass + self.b_stiff * w2, phi @ V, V.T @ M
 
 
-def mechanics(crane: Crane, modes: int = DEFAULT_MODES) -> Mechanics:
-    """Modal data of ``crane`` (the carriage mass m_lc + m_p is its moving mass)."""
-    md, damping, field, m_bare = _bare_system(crane, int(modes))
+def mechanics(
+    crane: Crane,
+    modes: int = DEFAULT_MODES,
+    heights: object = (0.0,),
+    wheels: object = None,
+) -> Mechanics:
+    """Modal data of ``crane`` (the carriage mass m_lc + m_p is its moving mass).
+
+    Parameters
+    ----------
+    crane : Crane
+    modes : int
+        Modes of the mast without the carriage retained.
+    heights : sequence of float or None
+        Heights of the internal forces in m (default the mast foot; the foot
+        is put first if missing); None: no structural outputs.
+    wheels : WheelLoads, optional
+        Wheel geometry and adhesion (default the crane's ``[bottom_frame]``).
+    """
+    md, damping, field, m_bare, bare = _bare_system(crane, int(modes))
+    loads = None
+    if heights is not None:
+        from ...core.signals import check_distinct_heights
+        from ...core.validation import check_heights
+
+        given = np.size(heights) > 0 if not isinstance(heights, str) else True
+        z = check_heights("heights", heights, float(crane.height)) if given else np.zeros(0)
+        z = np.unique(np.concatenate(([0.0], np.asarray(z, dtype=np.float64))))
+        check_distinct_heights("heights", z)
+        shapes = np.asarray(md.shapes, dtype=np.float64)
+        loads = _load_rows(bare, shapes, z, wheels)
     return Mechanics(
         omega=np.asarray(md.omega, dtype=np.float64),
         gamma=np.asarray(md.participation, dtype=np.float64),
@@ -422,6 +596,7 @@ def mechanics(crane: Crane, modes: int = DEFAULT_MODES) -> Mechanics:
         a_mass=float(damping.a),
         b_stiff=float(damping.b),
         gravity=float(crane.model_options.gravity_acceleration),
+        loads=loads,
     )
 
 
@@ -652,6 +827,25 @@ class MoveBatch:
         The same for the hoist, J.
     hoist_peak_power : ndarray
         Largest hoist power, W.
+    heights : ndarray, shape (k,)
+        Heights of the internal forces, m (the mast foot first; empty
+        without structural outputs).
+    peak_moment, peak_shear : ndarray, shape (N, k)
+        Largest |bending moment| (N·m) and |shear force| (N) at the heights,
+        during the move and its free decay up to the fork-ready time.
+    peak_stress : ndarray, shape (N, k)
+        Largest |extreme-fibre stress| M/W there, Pa (nan without a section
+        modulus).
+    min_wheel_load : ndarray, shape (N, 2)
+        Smallest front and rear wheel loads, N.
+    min_lift_margin : ndarray, shape (N,)
+        Smallest min(N_front/N_front,0, N_rear/N_rear,0) (1 at rest, <= 0: a
+        wheel lifts).
+    peak_traction : ndarray, shape (N,)
+        Largest |F| / (μ N_drive) (inf where the driven wheels lift).
+    histories : tuple or None
+        Per move, per height, the reversals of the bending moment (N·m)
+        during the move and its decay (``history=`` of :func:`propagate`).
     """
 
     travel_time: np.ndarray
@@ -668,6 +862,14 @@ class MoveBatch:
     hoist_positive: np.ndarray
     hoist_negative: np.ndarray
     hoist_peak_power: np.ndarray
+    heights: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    peak_moment: np.ndarray | None = None
+    peak_shear: np.ndarray | None = None
+    peak_stress: np.ndarray | None = None
+    min_wheel_load: np.ndarray | None = None
+    min_lift_margin: np.ndarray | None = None
+    peak_traction: np.ndarray | None = None
+    histories: tuple | None = None
 
     def __repr__(self) -> str:
         return concise_repr(self, "hoist_time", "motion_end", "fork_ready")
@@ -708,6 +910,58 @@ class _Reducer:
         self.hoist_peak = np.maximum(self.hoist_peak, np.max(np.where(during, ph, 0.0), axis=1))
 
 
+class _LoadPeaks:
+    """Running extremes of the structural outputs of N moves (:class:`LoadRows`)."""
+
+    def __init__(self, n: int, loads: LoadRows, mc: float) -> None:
+        k = loads.count
+        self.k = k
+        self.moment = np.zeros((n, k))
+        self.shear = np.zeros((n, k))
+        self.front_min = np.full(n, np.inf)
+        self.front_max = np.full(n, -np.inf)
+        self.traction = np.zeros(n)
+        self.static = loads.static(mc)
+        self.drive = loads.drive
+        self.mu = loads.friction
+
+    def add(self, loads: np.ndarray, force: np.ndarray, during: np.ndarray) -> None:
+        """Samples: loads (N, 2k + 1, c), drive force (N, c), mask (N, c)."""
+        k = self.k
+        mask = during[:, None, :]
+        self.moment = np.maximum(
+            self.moment, np.max(np.where(mask, np.abs(loads[:, :k]), 0.0), axis=2)
+        )
+        self.shear = np.maximum(
+            self.shear, np.max(np.where(mask, np.abs(loads[:, k : 2 * k]), 0.0), axis=2)
+        )
+        df = loads[:, 2 * k]
+        self.front_min = np.minimum(self.front_min, np.min(np.where(during, df, np.inf), axis=1))
+        self.front_max = np.maximum(self.front_max, np.max(np.where(during, df, -np.inf), axis=1))
+        f0, r0 = self.static
+        front = f0 + df
+        n_drive = self.drive[0] * front + self.drive[1] * (f0 + r0 - front)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            util = np.where(n_drive > 0.0, np.abs(force) / (self.mu * n_drive), np.inf)
+        self.traction = np.maximum(self.traction, np.max(np.where(during, util, 0.0), axis=1))
+
+    def result(self, loads: LoadRows) -> dict:
+        """The fields of :class:`MoveBatch`."""
+        f0, r0 = self.static
+        fmin = f0 + self.front_min
+        rmin = r0 - self.front_max
+        W = loads.section_modulus
+        return {
+            "heights": loads.heights,
+            "peak_moment": self.moment,
+            "peak_shear": self.shear,
+            "peak_stress": self.moment / W[None, :],
+            "min_wheel_load": np.column_stack((fmin, rmin)),
+            "min_lift_margin": np.minimum(fmin / f0, rmin / r0),
+            "peak_traction": self.traction,
+        }
+
+
 def _outputs(mech: Mechanics, co: dict, hv: np.ndarray, Y: np.ndarray, a, v) -> dict:
     """Outputs at samples: co rows (c, m), hoist (3, c), Y (c, m, N), a, v (N, c)."""
     fork = np.einsum("km,kmj->jk", co["fork_y"], Y)
@@ -717,15 +971,28 @@ def _outputs(mech: Mechanics, co: dict, hv: np.ndarray, Y: np.ndarray, a, v) -> 
     hd, hdd = hv[1], hv[2]
     mc = mech.mc
     p_hoist = mc * (mech.gravity + hdd)[None] * hd[None] + mc * ac * hd[None] * slope
-    return {"fork": fork, "force": force, "travel_power": force * v, "hoist_power": p_hoist}
+    out = {"fork": fork, "force": force, "travel_power": force * v, "hoist_power": p_hoist}
+    if "load_y" in co:
+        loads = np.einsum("ksm,kmj->jsk", co["load_y"], Y)
+        out["loads"] = loads + co["load_a"].T[None] * a[:, None]
+    return out
+
+
+_ROW_KEYS = ("fork_y", "force_y", "force_a", "ac_y", "ac_a", "slope_y", "load_y", "load_a")
 
 
 def _rows(co: dict, idx) -> dict:
-    return {k: co[k][idx] for k in ("fork_y", "force_y", "force_a", "ac_y", "ac_a", "slope_y")}
+    return {k: co[k][idx] for k in _ROW_KEYS if k in co}
 
 
 def propagate(
-    mech: Mechanics, hoist: Profile, travels: list, tolerance: float, *, keep: bool = False
+    mech: Mechanics,
+    hoist: Profile,
+    travels: list,
+    tolerance: float,
+    *,
+    keep: bool = False,
+    history: tuple | None = None,
 ) -> MoveBatch | tuple[MoveBatch, dict]:
     """Simulate the moves ``travels`` (from t = 0) with the hoist ``hoist`` (module notes).
 
@@ -739,7 +1006,15 @@ def propagate(
     tolerance : float
         Fork positioning tolerance, m (> 0).
     keep : bool
-        Also return the samples (time, fork error, force, powers) on the grid.
+        Also return the samples (time, fork error, force, powers and, with
+        structural outputs, ``loads``: M(z), V(z), N_front - N_front,0) on the grid.
+    history : (after, threshold), optional
+        Keep per move and height the reversals of the bending moment
+        (:attr:`MoveBatch.histories`) during the move and its free decay, up
+        to ``after`` s (scalar or per move, >= 0) past the fork-ready time or
+        until the decay's envelope Σ|a_i| e^{-σ_i t} of the moment at each
+        height is below ``threshold`` (N·m, one per height), whichever is
+        first.  Needs structural outputs (``mech.loads``).
 
     Returns
     -------
@@ -796,6 +1071,12 @@ def propagate(
     # grid point k0 <= t_end, then the partial interval to t_end
     k0 = np.minimum(np.floor(t_end / d + 1e-9).astype(int), n)
     red = _Reducer(N)
+    lr = mech.loads
+    lp = None if lr is None else _LoadPeaks(N, lr, mech.mc)
+    if history is not None and lr is None:
+        raise ParameterError("history", "needs the structural outputs (mechanics with heights)")
+    moments: list[np.ndarray] = []
+    end_moment = np.zeros((N, 0 if lr is None else lr.count))
     Yk0 = np.zeros((N, m))
     keep_Y = np.zeros((n + 1, m, N)) if keep else None
     samples: dict[str, list] = {}
@@ -825,6 +1106,10 @@ def propagate(
         kz = k0[:, None]
         w = 0.5 * d * (((ks >= 1) & (ks <= kz)).astype(float) + (ks <= kz - 1))
         red.add(out, w, ks <= kz)
+        if lp is not None:
+            lp.add(out["loads"], out["force"], ks <= kz)
+            if history is not None:
+                moments.append(out["loads"][:, : lr.count])
         sel = (k0 >= lo) & (k0 < hi)
         if np.any(sel):
             Yk0[sel] = block[k0[sel] - lo, :, np.flatnonzero(sel)]
@@ -860,6 +1145,13 @@ def propagate(
         red.peak_fork[ip] = np.maximum(red.peak_fork[ip], np.abs(out_1["fork"]))
         red.peak_power[ip] = np.maximum(red.peak_power[ip], out_1["travel_power"])
         red.hoist_peak[ip] = np.maximum(red.hoist_peak[ip], out_1["hoist_power"])
+        if lp is not None:
+            at_end = np.zeros((N, 2 * lr.count + 1, 1))
+            at_end[ip, :, 0] = out_1["loads"]
+            f_end = np.zeros((N, 1))
+            f_end[ip, 0] = out_1["force"]
+            lp.add(at_end, f_end, part[:, None])
+            end_moment = at_end[:, : lr.count, 0]
     dur = np.maximum(t_end, 1e-300)
     rms = np.sqrt(np.maximum(red.f2, 0.0) / dur)
     rms[t_end <= 0] = 0.0
@@ -873,6 +1165,24 @@ def propagate(
             "tolerance",
             "is never reached by the fork error: the mast does not settle (no damping?)",
         )
+    struct: dict = {}
+    if lp is not None:
+        after = None
+        if history is not None:
+            after = _history_span(mech, h_end, co_rest, y_end, ready - t_end, history)
+        hist_dec = _decay_loads(mech, co_rest, E_r[None], y_end, d, ready - t_end, lp, after)
+        struct = lp.result(lr)
+        if history is not None:
+            M = np.concatenate(moments, axis=2)  # (N, k, n + 1)
+            rev = []
+            for j in range(N):
+                parts = [M[j, :, : k0[j] + 1]]
+                if part[j]:
+                    parts.append(end_moment[j][:, None])
+                parts.append(hist_dec[j])
+                seq = np.concatenate(parts, axis=1)
+                rev.append(tuple(_turning_points(seq[i]) for i in range(lr.count)))
+            struct["histories"] = tuple(rev)
     resid = np.full(N, np.nan)
     if keep:
         resid = np.array(
@@ -893,9 +1203,10 @@ def propagate(
         hoist_positive=red.hp,
         hoist_negative=red.hn,
         hoist_peak_power=red.hoist_peak,
+        **struct,
     )
     if keep:
-        cat = {k: np.concatenate(v, axis=1) for k, v in samples.items()}
+        cat = {k: np.concatenate(v, axis=-1) for k, v in samples.items()}
         return batch, {
             "time": tg,
             "fork_error": cat["fork"],
@@ -904,8 +1215,100 @@ def propagate(
             "travel_power": cat["travel_power"],
             "end_state": y_end,
             "states": keep_Y,
+            **({"loads": cat["loads"]} if "loads" in cat else {}),
         }
     return batch
+
+
+def _turning_points(x: np.ndarray) -> np.ndarray:
+    """The reversals of one sampled history (:func:`stackercrane.structure.fatigue.reversals`)."""
+    from ...structure.fatigue import reversals
+
+    return reversals(x)
+
+
+def _decay_loads(mech, co_rest, E, y_end, d, wait, lp: _LoadPeaks, after) -> list | None:
+    """The structural outputs of the free decay from each move's end, sampled every ``d`` s.
+
+    y(t_end + j d) = E^j y_end exactly (the system at rest is time-invariant
+    and unforced); the peaks take the samples up to the fork-ready time
+    (``wait`` after the end), the histories (``after``: per move the span in
+    s, or None) theirs.  Returns per move the moment samples (k, j) of the
+    decay after the end (None without histories).
+    """
+    E = E[0]
+    N, m = y_end.shape
+    span = wait if after is None else np.maximum(wait, after)
+    J = math.ceil(float(np.max(span, initial=0.0)) / d - 1e-9) if N else 0
+    k = lp.k
+    rows_y = co_rest["load_y"][0]  # (s, m)
+    force_y = co_rest["force_y"][0]
+    hist = None if after is None else [[] for _ in range(N)]
+    if J <= 0:
+        return None if hist is None else [np.zeros((k, 0)) for _ in range(N)]
+    C = min(CHUNK, J)
+    P = np.empty((C, m, m))
+    P[0] = E
+    for i in range(1, C):
+        P[i] = E @ P[i - 1]
+    y = y_end.T.copy()  # (m, N)
+    for j0 in range(0, J, C):
+        c = min(C, J - j0)
+        block = np.einsum("cij,jn->nic", P[:c], y)  # samples j0 + 1 .. j0 + c, (N, m, c)
+        tj = d * np.arange(j0 + 1, j0 + c + 1)
+        loads = np.einsum("sm,nmc->nsc", rows_y, block)
+        force = np.einsum("m,nmc->nc", force_y, block)
+        lp.add(loads, force, tj[None, :] <= wait[:, None] + 1e-12)
+        if hist is not None:
+            inside = tj[None, :] <= after[:, None] + 1e-12
+            for n in np.flatnonzero(inside[:, 0]):
+                hist[n].append(loads[n][:k][:, inside[n]])
+        y = P[c - 1] @ y
+    if hist is None:
+        return None
+    return [np.concatenate(h, axis=1) if h else np.zeros((k, 0)) for h in hist]
+
+
+def _history_span(mech, h_end, co_rest, y_end, wait, history) -> np.ndarray:
+    """Per move the decay kept for the histories: up to ``after`` past the fork-ready time,
+    or until the envelope of each height's moment is below its threshold (s after the end).
+    """
+    after, threshold = history
+    N = y_end.shape[0]
+    aft = np.broadcast_to(np.asarray(after, dtype=np.float64), (N,))
+    lr = mech.loads
+    thr = np.broadcast_to(np.asarray(threshold, dtype=np.float64), (lr.count,))
+    limit = wait + aft
+    omega, c, _w, T = mech.final_modes(h_end)
+    K = omega.size
+    V = np.linalg.inv(T)  # η = V ξ
+    rows = co_rest["load_y"][0][: lr.count]  # moments (k, 2K)
+    alpha, beta = rows[:, :K] @ V, rows[:, K:] @ V  # (k, K)
+    xi, xid = y_end[:, :K] @ T.T, y_end[:, K:] @ T.T  # (N, K)
+    xidd = -(omega**2) * xi - c * xid
+    stop = np.zeros(N)
+    for i in range(lr.count):
+        y0 = alpha[i] * xi + beta[i] * xid  # each mode's share of the moment, a free response
+        yd0 = alpha[i] * xid + beta[i] * xidd
+        terms = _exponential_terms(omega, c, np.ones(K), y0, yd0)
+        if terms is None:
+            return limit
+        lam, coef = terms
+        amp, rate = np.abs(coef), -lam.real
+
+        def envelope(t: np.ndarray, amp: np.ndarray = amp, rate: np.ndarray = rate) -> np.ndarray:
+            return np.sum(amp * np.exp(-rate[None, :] * t[:, None]), axis=1)
+
+        # the envelope decreases: bisect for its first time at or below the threshold
+        # (kept at ``limit`` where it is still above there)
+        lo, hi = np.zeros(N), limit.copy()
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            big = envelope(mid) > thr[i]
+            lo, hi = np.where(big, mid, lo), np.where(big, hi, mid)
+        t_i = np.where(envelope(np.zeros(N)) <= thr[i], 0.0, hi)
+        stop = np.maximum(stop, t_i)
+    return np.minimum(stop, limit)
 
 
 def _kinematics_at(trs: list[Travel], ip: np.ndarray, *times: np.ndarray):
@@ -923,7 +1326,10 @@ def _end_outputs(mech: Mechanics, co: dict, hv: np.ndarray, y: np.ndarray, a, v)
     hd, hdd = hv[1], hv[2]
     mc = mech.mc
     p_hoist = mc * (mech.gravity + hdd) * hd + mc * ac * hd * slope
-    return {"fork": fork, "force": force, "travel_power": force * v, "hoist_power": p_hoist}
+    out = {"fork": fork, "force": force, "travel_power": force * v, "hoist_power": p_hoist}
+    if "load_y" in co:
+        out["loads"] = np.einsum("nsm,nm->ns", co["load_y"], y) + co["load_a"] * a[:, None]
+    return out
 
 
 def _ready(omega, c, w, e, ed, tol: float) -> np.ndarray:
