@@ -69,6 +69,9 @@ _LAZY = {
     "StreamingShaper": "control.streaming",
     "shaper_table": "control.streaming",
     "NoiseSpectrum": "control.noise",
+    # the mast's fatigue under a rack's duty
+    "RackFatigue": "studies.warehouse.duty",
+    "rack_fatigue": "studies.warehouse.duty",
 }
 
 if TYPE_CHECKING:
@@ -97,6 +100,7 @@ if TYPE_CHECKING:
     from .studies.cases import Case, paper_case
     from .studies.optimise import load_optimise, optimise
     from .studies.sensitivity import load_sensitivity, sensitivity
+    from .studies.warehouse.duty import RackFatigue, rack_fatigue
 
 
 def __getattr__(name: str) -> object:
@@ -136,6 +140,7 @@ __all__ = [
     "NonFiniteResultError",
     "ParameterError",
     "ParameterTypeError",
+    "RackFatigue",
     "RayleighDamping",
     "RayleighFit",
     "ReducedModel",
@@ -158,6 +163,7 @@ __all__ = [
     "optimise",
     "paper_case",
     "paper_heights",
+    "rack_fatigue",
     "sampled_loop",
     "scheduled_lqg",
     "sensitivity",

@@ -64,6 +64,16 @@ COMPARTMENT_FIELDS = (
     ("peak_power", "peak_drive_power", "W", "largest travel drive power"),
 )
 
+#: per-compartment structural fields (the worst leg of the cycle), written where finite for
+#: every compartment (a stress needs a section modulus, a traction a loaded drive wheel)
+STRUCTURE_FIELDS = (
+    ("peak_foot_moment", "peak_foot_moment", "N m", "largest bending moment at the mast foot"),
+    ("peak_foot_shear", "peak_foot_shear", "N", "largest shear force at the mast foot"),
+    ("peak_foot_stress", "peak_foot_stress", "Pa", "largest extreme-fibre stress at the foot"),
+    ("min_lift_margin", "min_lift_margin", "1", "smallest wheel load over its static load"),
+    ("peak_traction", "peak_traction_utilisation", "1", "largest |F| / (mu N_drive)"),
+)
+
 #: per-strategy numbers of :meth:`RackCycles.summary`: (key, NetCDF name, units, long name);
 #: the sway costs are against the rigid mast
 SUMMARY_FIELDS = (
@@ -87,7 +97,57 @@ SUMMARY_FIELDS = (
     ("fem_single_energy_kwh", "fem_single_cycle_energy", "kW h", "FEM 9.851 single cycle energy"),
     ("sway_cost_single_s", "sway_cost_single_cycle", "s", "single cycle time lost to sway"),
     ("sway_cost_throughput_per_h", "sway_cost_throughput", "h-1", "single cycles/h lost to sway"),
+    ("peak_foot_moment_nm", "rack_peak_foot_moment", "N m", "largest bending moment at the foot"),
+    ("peak_foot_shear_n", "rack_peak_foot_shear", "N", "largest shear force at the foot"),
+    ("peak_foot_stress_pa", "rack_peak_foot_stress", "Pa", "largest bending stress at the foot"),
+    ("min_lift_margin", "rack_min_lift_margin", "1", "smallest wheel load over its static load"),
+    ("wheel_lift_compartments", "wheel_lift_compartments", "1", "compartments lifting a wheel"),
+    ("peak_traction_utilisation", "rack_peak_traction", "1", "largest |F| / (mu N_drive)"),
+    ("traction_violation_compartments", "traction_violations", "1", "compartments that slip"),
+    ("traction_violation_fraction", "traction_violation_fraction", "1", "share that slips"),
 )
+
+
+def _height_fields(result: RackCycles) -> list[tuple[str, str, str, str, int]]:
+    """(key, name, units, long name, height index) of the moments and stresses above the foot."""
+    from ...core.signals import signal_label
+
+    out = []
+    for i, h in enumerate(np.asarray(getattr(result, "heights", np.zeros(1)))[1:], start=1):
+        lab = signal_label(float(h))
+        out.append(("peak_moments", f"peak_moment_{lab}", "N m", f"largest moment at {h:g} m", i))
+        out.append(("peak_stresses", f"peak_stress_{lab}", "Pa", f"largest stress at {h:g} m", i))
+    return out
+
+
+def _summary_keys(result: RackCycles) -> list[tuple[str, str, str, str]]:
+    """SUMMARY_FIELDS and the per-height peaks of the summary."""
+    extra = []
+    for _key, name, units, long_name, _i in _height_fields(result):
+        unit = "nm" if units == "N m" else "pa"
+        extra.append((f"{name}_{unit}", f"rack_{name}", units, long_name))
+    return [*SUMMARY_FIELDS, *extra]
+
+
+def _compartment_fields(result: RackCycles, names: tuple[str, ...]):
+    """(name, units, long name, values per strategy) of every per-compartment field written.
+
+    The fields of :data:`COMPARTMENT_FIELDS`, and the structural ones where
+    they are finite in every compartment of every strategy in ``names``.
+    """
+    out = []
+    for key, name, units, long_name in COMPARTMENT_FIELDS:
+        out.append((name, units, long_name, [result.single[s][key] for s in names]))
+    rows = [(k, n, u, ln, None) for k, n, u, ln in STRUCTURE_FIELDS] + _height_fields(result)
+    for key, name, units, long_name, i in rows:
+        if not all(key in result.single[s] for s in names):
+            continue
+        vals = [np.asarray(result.single[s][key], dtype=np.float64) for s in names]
+        if i is not None:
+            vals = [v[..., i] for v in vals]
+        if all(np.all(np.isfinite(v)) for v in vals):
+            out.append((name, units, long_name, vals))
+    return out
 
 
 def strategy_names(result: RackCycles) -> tuple[str, ...]:
@@ -118,17 +178,18 @@ def compartment_table(result: RackCycles, strategy: str) -> tuple[list[str], lis
         comp[:, 0],
         comp[:, 1],
     ]
-    single = result.single[strategy]
-    for key, name, units, _ in COMPARTMENT_FIELDS:
-        header.append(f"{name}_{units.lower()}")
-        cols.append(np.asarray(single[key], dtype=np.float64).ravel())
+    for name, units, _, (values,) in _compartment_fields(result, (strategy,)):
+        unit = units.lower().replace(" ", "")
+        header.append(name if unit == "1" else f"{name}_{unit}")
+        cols.append(np.asarray(values, dtype=np.float64).ravel())
     return header, cols
 
 
 def summary_rows(result: RackCycles) -> dict[str, dict[str, float]]:
     """:meth:`RackCycles.summary` restricted to the keys present for every strategy."""
     summary = _check(result).summary()
-    keys = [k for k, _, _, _ in SUMMARY_FIELDS if all(k in row for row in summary.values())]
+    fields = _summary_keys(result)
+    keys = [k for k, _, _, _ in fields if all(k in row for row in summary.values())]
     return {s: {k: float(row[k]) for k in keys} for s, row in summary.items()}
 
 
@@ -168,15 +229,15 @@ def cycles_dataset(result: RackCycles, crane: Crane | None = None) -> xr.Dataset
     rack = result.rack
     names = strategy_names(result)
     data: dict[str, Any] = {}
-    for key, name, units, long_name in COMPARTMENT_FIELDS:
-        arr = np.stack([np.asarray(result.single[s][key], dtype=np.float64) for s in names])
+    for name, units, long_name, values in _compartment_fields(result, names):
+        arr = np.stack([np.asarray(v, dtype=np.float64) for v in values])
         data[name] = (
             ("strategy", "level", "column"),
             arr,
             {"units": units, "long_name": long_name},
         )
     rows = summary_rows(result)
-    for key, var, units, long_name in SUMMARY_FIELDS:
+    for key, var, units, long_name in _summary_keys(result):
         if key in rows[names[0]]:
             data[var] = (
                 ("strategy",),

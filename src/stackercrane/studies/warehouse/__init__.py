@@ -4,10 +4,12 @@
 simulates moves between compartments with travel while hoisting and the
 fork's positioning criterion, :mod:`.strategies` makes the travel profile of
 each strategy and :mod:`.cycles` composes single, dual and FEM 9.851 cycles,
-their mean over the rack, the throughput and the energy.
+their mean over the rack, the throughput, the energy and the mast's worst
+loads, and :mod:`.duty` the fatigue of the mast under the rack's duty.
 """
 
 from .cycles import RackCycles, mean_cycle_time, rack_cycles, throughput
+from .duty import RackFatigue, rack_fatigue
 from .rack import AxisLimits, Drive, Rack, default_rack
 from .strategies import SHAPED, STRATEGIES
 
@@ -18,8 +20,10 @@ __all__ = [
     "Drive",
     "Rack",
     "RackCycles",
+    "RackFatigue",
     "default_rack",
     "mean_cycle_time",
     "rack_cycles",
+    "rack_fatigue",
     "throughput",
 ]
