@@ -21,6 +21,7 @@ from ._common import (
     json_line,
     limits_from_args,
     model_from,
+    parse_float_list,
     positive_int,
     write_out,
 )
@@ -102,6 +103,43 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=3,
         help="modes of the mast kept in the move simulation (default 3)",
     )
+    p.add_argument(
+        "--heights",
+        metavar="Z1,Z2,...",
+        help="heights in m of the bending moment and stress besides the mast foot",
+    )
+    p.add_argument(
+        "--traction",
+        action="store_true",
+        help="check the traction of every leg against the adhesion mu x driven wheel load "
+        "(the crane's [bottom_frame]) and count the compartments that slip",
+    )
+    p.add_argument(
+        "--fatigue",
+        action="store_true",
+        help="fatigue of the mast under the rack's duty: damage per cycle and life in years "
+        "per strategy at the foot and --heights (needs section moduli)",
+    )
+    p.add_argument(
+        "--detail-category",
+        metavar="MPA",
+        type=_positive_float,
+        default=71.0,
+        help="with --fatigue: EN 1993-1-9 detail category in MPa (default 71; gamma_Mf 1.35)",
+    )
+    p.add_argument(
+        "--hours-per-year",
+        metavar="H",
+        type=_positive_float,
+        default=6000.0,
+        help="with --fatigue: operating hours per year (default 6000, at most 8784)",
+    )
+    p.add_argument(
+        "--cycles-per-hour",
+        metavar="N",
+        type=_positive_float,
+        help="with --fatigue: cycles per hour (default: each strategy's throughput)",
+    )
     p.add_argument("--out", metavar="DIR", help="write the tables, dataset and figures here")
     p.add_argument(
         "--format",
@@ -142,6 +180,16 @@ def _progress_class():
 
 def _progress_bar():
     return _progress_class()()
+
+
+def _positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    from ._common import finite_float
+
+    value = finite_float(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
 
 
 def _seed(text: str) -> int:
@@ -272,6 +320,12 @@ def run(args: argparse.Namespace) -> int:
     except ParameterError as err:
         raise CliError(f"--strategies: {err}") from None
     _check_work(crane, rack, strategies, args.modes, limits)
+    heights = () if args.heights is None else parse_float_list(args.heights, "--heights")
+    if args.fatigue:
+        if "cascade" in strategies:
+            raise CliError("--fatigue: not with the cascade strategy (not on the batched engine)")
+        if args.hours_per_year > 8784.0:
+            raise CliError("--hours-per-year: expected at most 8784 (a leap year)")
 
     bar = None if args.quiet else _progress_bar()
 
@@ -293,16 +347,22 @@ def run(args: argparse.Namespace) -> int:
                 seed=args.seed,
                 modes=args.modes,
                 progress=progress,
+                heights=heights,
+                traction=args.traction,
             )
+            fatigue = _fatigue(args, crane, rack, strategies, heights, cycles, progress, bar)
+    except ParameterError as err:
+        raise CliError(str(err)) from None
     finally:
         if bar is not None:
             bar.close()
     summary = result.summary()
     for s, row in summary.items():
         check_finite(f"summary of {s}", list(row.values()))
+    fatigue_summary = None if fatigue is None else fatigue.summary()
     files: list[str] = []
     if args.out is not None:
-        files = [str(p) for p in _write(args.out, crane, result, summary, formats)]
+        files = [str(p) for p in _write(args.out, crane, result, summary, formats, fatigue_summary)]
     if args.json:
         nl, nc = rack.shape
         data = {
@@ -318,16 +378,136 @@ def run(args: argparse.Namespace) -> int:
             "strategies": summary,
             "files": files,
         }
+        if fatigue is not None:
+            data["fatigue"] = _fatigue_json(fatigue, fatigue_summary)
         write_out(json_line(data))
         return 0
     text = _text(crane, rack, summary, result.samples)
+    text += _structure_text(summary, result.traction)
+    if fatigue is not None:
+        text += _fatigue_text(fatigue)
     if files:
         text += f"wrote {len(files)} files to {args.out}\n"
     write_out(text)
     return 0
 
 
-def _write(out: str, crane, result, summary, formats: tuple[str, ...]) -> list[Path]:
+def _fatigue(args, crane, rack, strategies, heights, cycles, progress, bar):
+    """The fatigue of the rack's duty when asked for (--fatigue), else None."""
+    if not args.fatigue:
+        return None
+    from ..structure.fatigue import SNCurve
+    from ..studies.warehouse import rack_fatigue
+
+    if bar is not None:
+        bar.label = "fatigue"
+    return rack_fatigue(
+        crane,
+        rack,
+        strategies,
+        curve=SNCurve(detail_category=1e6 * args.detail_category),
+        heights=heights,
+        cycles_per_hour=args.cycles_per_hour,
+        hours_per_year=args.hours_per_year,
+        cycles=tuple(c for c in cycles if c in ("single", "dual")),
+        level_pairs=args.level_pairs,
+        column_pairs=args.column_pairs,
+        seed=args.seed,
+        modes=args.modes,
+        rigid=not args.no_rigid,
+        progress=progress,
+    )
+
+
+def _fatigue_json(fatigue, summary: dict) -> dict:
+    """The fatigue's JSON object: the curve, the duty and per strategy the lives."""
+    c = fatigue.curve
+    return {
+        "detail_category_pa": c.detail_category,
+        "load_factor": c.load_factor,
+        "resistance_factor": c.resistance_factor,
+        "hours_per_year": fatigue.hours_per_year,
+        "cycles_per_hour": fatigue.cycles_per_hour,
+        "heights_m": [float(h) for h in fatigue.heights],
+        "section_modulus_m3": [float(w) for w in fatigue.section_modulus],
+        "dual_samples": int(fatigue.samples),
+        "strategies": summary,
+    }
+
+
+def _structure_text(summary: dict, traction: bool) -> str:
+    """The mast's worst loads per strategy (a second table)."""
+    lines = [
+        "",
+        f"{'strategy':<10} {'M foot [kN m]':>13} {'sigma foot [MPa]':>16} {'lift margin':>11} "
+        f"{'traction':>9}" + (f" {'slipping':>9}" if traction else ""),
+    ]
+    for s, r in summary.items():
+        if "peak_foot_moment_nm" not in r:
+            lines.append(f"{s:<10} {'-':>13}")
+            continue
+        stress = f"{r['peak_foot_stress_pa'] / 1e6:.1f}" if "peak_foot_stress_pa" in r else "-"
+        margin = f"{r['min_lift_margin']:.3f}" if "min_lift_margin" in r else "-"
+        util = (
+            f"{r['peak_traction_utilisation']:.3f}" if "peak_traction_utilisation" in r else "lifts"
+        )
+        row = f"{s:<10} {r['peak_foot_moment_nm'] / 1e3:>13.1f} {stress:>16} {margin:>11} {util:>9}"
+        if traction and "traction_violation_compartments" in r:
+            row += f" {int(r['traction_violation_compartments']):>9d}"
+        lines.append(row)
+    lines.append(
+        "worst over the rack's single cycles: bending moment and stress at the mast foot, "
+        "smallest wheel load over its static load (<= 0: a wheel lifts), largest traction "
+        "utilisation |F|/(mu N_drive)" + (", compartments that slip" if traction else "")
+    )
+    return "\n".join(lines) + "\n"
+
+
+def _fatigue_text(fatigue) -> str:
+    """Life per strategy and height (years; 'inf' where nothing reaches the cut-off)."""
+    from ..core.signals import height_label
+
+    labels = [height_label(float(h)) for h in fatigue.heights]
+    lines = [
+        "",
+        f"fatigue: detail category {fatigue.curve.detail_category / 1e6:g} MPa, "
+        f"gamma_Mf {fatigue.curve.resistance_factor:g}, {fatigue.hours_per_year:g} h/year",
+        f"{'strategy':<10} {'cycles/h':>8} "
+        + " ".join(f"{'life ' + lab + ' [a]':>14}" for lab in labels),
+    ]
+    for s in fatigue.strategies:
+        life = fatigue.life_years(s, "single")
+        cells = " ".join(f"{x:>14.3g}" if math.isfinite(x) else f"{'inf':>14}" for x in life)
+        lines.append(f"{s:<10} {fatigue.rate(s, 'single'):>8.1f} {cells}")
+    lines.append("life under single-command cycles (random storage), Palmgren-Miner, rainflow")
+    return "\n".join(lines) + "\n"
+
+
+def _fatigue_columns(result, fatigue_summary: dict | None) -> tuple[list[str], list]:
+    """Columns of the fatigue in strategies.csv: damage per cycle, and lives where finite."""
+    if fatigue_summary is None:
+        return [], []
+    import numpy as np
+
+    names = list(result.strategies)
+    keys = [
+        k
+        for k in next(iter(fatigue_summary.values()))
+        if k.startswith(("single_damage_", "single_life_", "dual_damage_", "dual_life_"))
+        and not k.startswith("dual_damage_ci")
+    ]
+    header, cols = [], []
+    for k in keys:
+        vals = [fatigue_summary[s].get(k) for s in names]
+        if all(isinstance(v, float) and math.isfinite(v) for v in vals):
+            header.append(k)
+            cols.append(np.array(vals, dtype=np.float64))
+    return header, cols
+
+
+def _write(
+    out: str, crane, result, summary, formats: tuple[str, ...], fatigue_summary=None
+) -> list[Path]:
     """Every output file, all or none (:func:`stackercrane.core.files.atomic_outputs`)."""
     from ..core.files import atomic_outputs
     from ..core.tables import csv_text
@@ -340,15 +520,18 @@ def _write(out: str, crane, result, summary, formats: tuple[str, ...]) -> list[P
 
     folder = Path(out)
     texts = {f"cycles_{s}.csv": csv_text(*compartment_table(result, s)) for s in result.strategies}
-    texts["strategies.csv"] = csv_text(*strategies_table(result))
-    summary_json = json_line(
-        {
-            "crane": crane.name,
-            "rack": result.rack.name,
-            "strategy_index": list(result.strategies),
-            "strategies": summary,
-        }
-    )
+    header, cols = strategies_table(result)
+    fh, fc = _fatigue_columns(result, fatigue_summary)
+    texts["strategies.csv"] = csv_text([*header, *fh], [*cols, *fc])
+    summary_data = {
+        "crane": crane.name,
+        "rack": result.rack.name,
+        "strategy_index": list(result.strategies),
+        "strategies": summary,
+    }
+    if fatigue_summary is not None:
+        summary_data["fatigue"] = fatigue_summary
+    summary_json = json_line(summary_data)
     ds = cycles_dataset(result, crane)
     figures = []
     if formats:
