@@ -223,6 +223,7 @@ def rack_fatigue(
     modes: int = engine.DEFAULT_MODES,
     decay_fraction: float = DEFAULT_DECAY_FRACTION,
     rigid: bool = False,
+    plant: Crane | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> RackFatigue:
     """Fatigue damage per cycle and life in years of the mast in ``rack`` (module notes).
@@ -259,6 +260,12 @@ def rack_fatigue(
         the quasi-static stress of the frame's acceleration, M(z) = a(t)
         (Σ_{z_i > z} -m_i (z_i - z) - [h > z] m_c (h - z)), on 2001 samples
         of the travel; no waiting).
+    plant : Crane, optional
+        The crane the moves run on, when it differs from the model ``crane``
+        the strategies are designed for (e.g. a stiffness a few percent off):
+        the profiles and shapers are those of ``crane``, the mast's response,
+        fork-ready times and stresses those of ``plant`` (its payload is the
+        unit load).  Default: ``crane`` itself.
     progress : callable, optional
         Called as progress(done, total) after each batch of moves.
 
@@ -290,7 +297,22 @@ def rack_fatigue(
         raise ParameterError("decay_fraction", "must be in (0, 1]", frac)
     lp = check_integer("level_pairs", level_pairs, 2)
     cp = check_integer("column_pairs", column_pairs, 1)
-    ctx = _Context(crane, rack, check_integer("modes", modes, 1), heights=heights)
+    n_modes = check_integer("modes", modes, 1)
+    ctx = _Context(crane, rack, n_modes, heights=heights)
+    if plant is not None:
+        from dataclasses import replace
+
+        from ...crane.parameters import Crane
+
+        if not isinstance(plant, Crane):
+            raise ParameterTypeError("plant", "must be a stackercrane.Crane", plant)
+        lc = plant.lifting_carriage
+        variants = {True: plant, False: replace(plant, lifting_carriage=replace(lc, payload=0.0))}
+        ctx.mech = {
+            k: engine.mechanics(c, n_modes, (0.0, *np.atleast_1d(heights)))
+            for k, c in variants.items()
+        }
+        ctx.heights = ctx.mech[True].loads.heights
     W = ctx.mech[True].loads.section_modulus
     z = ctx.heights
     if not np.all(np.isfinite(W)):
