@@ -209,10 +209,13 @@ def test_text_output_and_single_cycles_only(tmp_path, capsys):
     assert main(args) == 0
     cap = capsys.readouterr()
     assert cap.err == ""
-    lines = cap.out.splitlines()
+    tables = cap.out.split("\n\n")
+    lines = tables[1].splitlines()  # the cycles table (the mast's loads follow)
     rows = {ln.split()[0]: ln.split() for ln in lines if ln.split()[:1] in (["unshaped"], ["zv"])}
     assert set(rows) == {"unshaped", "zv"}
     assert rows["zv"][3] == "-"  # no dual cycle asked for
+    loads = {ln.split()[0] for ln in tables[3].splitlines()[1:-1]}
+    assert loads == {"unshaped", "zv", "rigid"}  # the mast's worst loads per strategy
     assert sorted(p.name for p in tmp_path.iterdir()) == ["crane.toml", "rack.toml"]
 
 

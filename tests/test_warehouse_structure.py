@@ -285,3 +285,120 @@ def test_rack_fatigue_bad_input():
     with pytest.raises(ParameterError, match="traction"):
         rack_cycles(crane, rack, ("zv",), traction=0.3)
     assert stackercrane.rack_fatigue is rack_fatigue
+
+
+# ------------------------------------------------------------------ the cycles command
+CLI_CRANE = """name = "30 m crane with hollow sections"
+[[mast.sections]]
+length = 10.0
+shape = "rhs"
+width = 0.7
+depth = 0.5
+thickness = 0.012
+elements = 3
+[[mast.sections]]
+length = 20.0
+shape = "rhs"
+width = 0.6
+depth = 0.4
+thickness = 0.010
+elements = 6
+[lifting_carriage]
+payload = 900.0
+position_range = [1.0, 29.0]
+"""
+
+CLI_RACK = """name = "rack 2 x 2"
+[rack]
+column_positions = [8.0, 20.0]
+level_positions = [3.0, 24.0]
+[io]
+points = [[0.0, 2.0]]
+"""
+
+
+def _cli_inputs(tmp_path):
+    crane, rack = tmp_path / "crane.toml", tmp_path / "rack.toml"
+    crane.write_text(CLI_CRANE, encoding="utf-8")
+    rack.write_text(CLI_RACK, encoding="utf-8")
+    return ["cycles", "--config", str(crane), "--rack", str(rack), "--strategies", "zv"]
+
+
+def test_cycles_command_fatigue_and_traction(tmp_path, capsys):
+    """--fatigue --traction --heights: the JSON carries the worst loads and the lives of
+    rack_fatigue, strategies.csv a life column per height, the compartment CSV the peaks."""
+    import csv
+    import json
+
+    from stackercrane.cli import main
+
+    base = _cli_inputs(tmp_path)
+    more = ["--cycles", "single,dual", "--level-pairs", "2", "--column-pairs", "2", "--quiet"]
+    more += ["--fatigue", "--traction", "--heights", "10", "--hours-per-year", "4000"]
+    out = tmp_path / "out"
+    assert main([*base, *more, "--json", "--out", str(out), "--format", "none"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    row = data["strategies"]["zv"]
+    for key in ("peak_foot_moment_nm", "peak_foot_stress_pa", "peak_stress_10_pa"):
+        assert row[key] > 0.0
+    assert "traction_violation_compartments" in row
+    fat = data["fatigue"]
+    assert fat["hours_per_year"] == 4000.0 and fat["heights_m"] == [0.0, 10.0]
+    crane = Crane.from_toml(tmp_path / "crane.toml")
+    rack = Rack.from_toml(tmp_path / "rack.toml", crane)
+    ref = rack_fatigue(
+        crane,
+        rack,
+        ("zv",),
+        heights=(10.0,),
+        hours_per_year=4000.0,
+        level_pairs=2,
+        column_pairs=2,
+        rigid=True,
+    )
+    life = ref.life_years("zv")
+    assert fat["strategies"]["zv"]["single_life_0_years"] == life[0]
+    with open(out / "strategies.csv", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert float(rows[0]["single_life_10_years"]) == life[1]
+    with open(out / "cycles_zv.csv", encoding="utf-8") as fh:
+        comp = list(csv.DictReader(fh))
+    cyc = rack_cycles(crane, rack, ("zv",), cycles=("single",), heights=(10.0,))
+    got = np.array([float(r["peak_foot_stress_pa"]) for r in comp])
+    np.testing.assert_array_equal(got, cyc.single["zv"]["peak_foot_stress"].ravel())
+
+
+@pytest.mark.parametrize(
+    ("more", "needle"),
+    [
+        (("--fatigue", "--detail-category", "-3"), "--detail-category"),
+        (("--fatigue", "--hours-per-year", "9000"), "--hours-per-year"),
+        (("--heights", "40"), "heights"),
+        (("--fatigue", "--strategies", "cascade"), "cascade"),
+    ],
+)
+def test_cycles_command_bad_structure_options_exit_2(tmp_path, capsys, more, needle):
+    from stackercrane.cli import main
+
+    assert main([*_cli_inputs(tmp_path), "--quiet", "--cycles", "single", *more]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_cycles_command_fatigue_needs_section_moduli(tmp_path, capsys):
+    from stackercrane.cli import main
+
+    args = _cli_inputs(tmp_path)
+    (tmp_path / "crane.toml").write_text(
+        CLI_CRANE.replace('shape = "rhs"', "area = 0.02\nsecond_moment = 0.002")
+        .replace("width = 0.7\n", "")
+        .replace("width = 0.6\n", "")
+        .replace("depth = 0.5\n", "")
+        .replace("depth = 0.4\n", "")
+        .replace("thickness = 0.012\n", "")
+        .replace("thickness = 0.010\n", ""),
+        encoding="utf-8",
+    )
+    assert main([*args, "--quiet", "--cycles", "single", "--fatigue"]) == 2
+    err = capsys.readouterr().err
+    assert "section modulus" in err and len(err.strip().splitlines()) == 1
