@@ -464,12 +464,16 @@ class Mechanics:
         """Grid step δ in s: 1/:data:`SAMPLES_PER_PERIOD` of the fastest mode's period."""
         return min(2.0 * math.pi / (SAMPLES_PER_PERIOD * self.omega_max), MAX_STEP)
 
-    def coefficients(self, h: np.ndarray, hd: np.ndarray, hdd: np.ndarray) -> dict:
+    def coefficients(
+        self, h: np.ndarray, hd: np.ndarray, hdd: np.ndarray, loads: bool = True
+    ) -> dict:
         """Per load position: A (n, 2K, 2K), b (n, 2K) of ẏ = A y + b a, and output rows.
 
         Output rows (each (n, 2K) acting on y, plus (n,) acting on a): the fork
         error φᵀη, the drive force F, the carriage's horizontal acceleration
-        a_c and the deflection slope φ'ᵀη at the carriage.
+        a_c and the deflection slope φ'ᵀη at the carriage; with :attr:`loads`
+        (and ``loads``) ``load_y`` (n, 2k + 1, 2K) and ``load_a`` (n, 2k + 1):
+        M(z), V(z) and N_front - N_front,0 (:class:`LoadRows`).
         """
         K = self.omega.size
         P = self.field.evaluate(h)  # (3, n, K)
@@ -513,7 +517,7 @@ class Mechanics:
             "ac_a": ac_a,
             "slope_y": np.concatenate((d1, zeros), axis=1),
         }
-        if self.loads is not None:
+        if loads and self.loads is not None:
             out["load_y"], out["load_a"] = self._load_coefficients(h, out, acc_y, acc_a)
         return out
 
@@ -525,9 +529,9 @@ class Mechanics:
         arm = np.where(on, mc * (h[:, None] - lr.heights[None, :]), 0.0)
         onm = np.where(on, mc, 0.0)
         ac_y, ac_a = co["ac_y"], co["ac_a"]
-        mom_y = np.einsum("ik,nkm->nim", lr.moment_modes, acc_y) - arm[:, :, None] * ac_y[:, None]
+        mom_y = np.matmul(lr.moment_modes, acc_y) - arm[:, :, None] * ac_y[:, None]
         mom_a = acc_a @ lr.moment_modes.T + lr.moment_frame[None] - arm * ac_a[:, None]
-        sh_y = np.einsum("ik,nkm->nim", lr.shear_modes, acc_y) - onm[:, :, None] * ac_y[:, None]
+        sh_y = np.matmul(lr.shear_modes, acc_y) - onm[:, :, None] * ac_y[:, None]
         sh_a = acc_a @ lr.shear_modes.T + lr.shear_frame[None] - onm * ac_a[:, None]
         lever = mc * (lr.lever_offset + h) / lr.wheelbase  # (n,)
         K = self.omega.size
@@ -925,25 +929,36 @@ class _LoadPeaks:
         self.drive = loads.drive
         self.mu = loads.friction
 
-    def add(self, loads: np.ndarray, force: np.ndarray, during: np.ndarray) -> None:
-        """Samples: loads (N, 2k + 1, c), drive force (N, c), mask (N, c)."""
+    def add(self, loads: np.ndarray, force: np.ndarray, during: np.ndarray, cols=None) -> None:
+        """Samples: loads (c, 2k + 1, n), drive force (c, n), mask (c, n) of the moves
+        ``cols`` (default all N)."""
+        if cols is not None:
+            sub = _LoadPeaks.__new__(_LoadPeaks)
+            sub.k, sub.static, sub.drive, sub.mu = self.k, self.static, self.drive, self.mu
+            for name in ("moment", "shear", "front_min", "front_max", "traction"):
+                setattr(sub, name, getattr(self, name)[cols])
+            sub.add(loads, force, during)
+            for name in ("moment", "shear", "front_min", "front_max", "traction"):
+                getattr(self, name)[cols] = getattr(sub, name)
+            return
         k = self.k
-        mask = during[:, None, :]
-        self.moment = np.maximum(
-            self.moment, np.max(np.where(mask, np.abs(loads[:, :k]), 0.0), axis=2)
-        )
-        self.shear = np.maximum(
-            self.shear, np.max(np.where(mask, np.abs(loads[:, k : 2 * k]), 0.0), axis=2)
-        )
-        df = loads[:, 2 * k]
-        self.front_min = np.minimum(self.front_min, np.min(np.where(during, df, np.inf), axis=1))
-        self.front_max = np.maximum(self.front_max, np.max(np.where(during, df, -np.inf), axis=1))
+        # samples outside a move's span read as the mast at rest (every output 0, the
+        # state each leg starts from), so they move no extreme
+        x = np.where(during[:, None, :], loads, 0.0)
+        hi, lo = np.max(x, axis=0), np.min(x, axis=0)  # (2k + 1, N)
+        self.moment = np.maximum(self.moment, np.maximum(hi[:k], -lo[:k]).T)
+        self.shear = np.maximum(self.shear, np.maximum(hi[k : 2 * k], -lo[k : 2 * k]).T)
+        self.front_min = np.minimum(self.front_min, lo[2 * k])
+        self.front_max = np.maximum(self.front_max, hi[2 * k])
         f0, r0 = self.static
-        front = f0 + df
-        n_drive = self.drive[0] * front + self.drive[1] * (f0 + r0 - front)
+        d0, d1 = self.drive
+        n_drive = (d0 * f0 + d1 * r0) + (d0 - d1) * x[:, 2 * k]
+        # |F| <= u μ N_drive: the largest u per move (inf where the driven wheels lift)
+        lifted = np.any(during & (n_drive <= 0.0), axis=0)
         with np.errstate(divide="ignore", invalid="ignore"):
-            util = np.where(n_drive > 0.0, np.abs(force) / (self.mu * n_drive), np.inf)
-        self.traction = np.maximum(self.traction, np.max(np.where(during, util, 0.0), axis=1))
+            util = np.abs(np.where(during, force, 0.0)) / np.maximum(n_drive, 1e-300)
+        u = np.max(util, axis=0) / self.mu
+        self.traction = np.maximum(self.traction, np.where(lifted, np.inf, u))
 
     def result(self, loads: LoadRows) -> dict:
         """The fields of :class:`MoveBatch`."""
@@ -973,8 +988,8 @@ def _outputs(mech: Mechanics, co: dict, hv: np.ndarray, Y: np.ndarray, a, v) -> 
     p_hoist = mc * (mech.gravity + hdd)[None] * hd[None] + mc * ac * hd[None] * slope
     out = {"fork": fork, "force": force, "travel_power": force * v, "hoist_power": p_hoist}
     if "load_y" in co:
-        loads = np.einsum("ksm,kmj->jsk", co["load_y"], Y)
-        out["loads"] = loads + co["load_a"].T[None] * a[:, None]
+        # (c, s, N): the samples first, as the reductions run along them
+        out["loads"] = np.matmul(co["load_y"], Y) + co["load_a"][:, :, None] * a.T[:, None, :]
     return out
 
 
@@ -1041,7 +1056,7 @@ def propagate(
     hv_g = lift.evaluate(tg[: nh + 1])[:3]
     co_g = mech.coefficients(hv_g[0], hv_g[1], hv_g[2])
     hv_m = lift.evaluate(tg[:nh] + 0.5 * d)[:3]
-    co_m = mech.coefficients(hv_m[0], hv_m[1], hv_m[2])
+    co_m = mech.coefficients(hv_m[0], hv_m[1], hv_m[2], loads=False)
     E_h, u0_h, u1_h = _step_maps(mech, co_m, co_g["b"][:nh], co_g["b"][1 : nh + 1], d)
     E_r, u0_r, u1_r = _step_maps(mech, co_rest, co_rest["b"], co_rest["b"], d)
     U_h = np.stack((u0_h, u1_h), axis=2)  # (nh, m, 2)
@@ -1107,7 +1122,7 @@ def propagate(
         w = 0.5 * d * (((ks >= 1) & (ks <= kz)).astype(float) + (ks <= kz - 1))
         red.add(out, w, ks <= kz)
         if lp is not None:
-            lp.add(out["loads"], out["force"], ks <= kz)
+            lp.add(out["loads"], out["force"].T, (ks <= kz).T)
             if history is not None:
                 moments.append(out["loads"][:, : lr.count])
         sel = (k0 >= lo) & (k0 < hi)
@@ -1128,9 +1143,9 @@ def propagate(
         hv0 = lift.evaluate(tt0)[:3]
         hv1 = lift.evaluate(te)[:3]
         hvm = lift.evaluate(tt0 + 0.5 * ss)[:3]
-        c0 = mech.coefficients(*hv0)
+        c0 = mech.coefficients(*hv0, loads=False)
         c1 = mech.coefficients(*hv1)
-        Ep, u0p, u1p = _step_maps(mech, mech.coefficients(*hvm), c0["b"], c1["b"], ss)
+        Ep, u0p, u1p = _step_maps(mech, mech.coefficients(*hvm, loads=False), c0["b"], c1["b"], ss)
         (a0, v0), (ae, ve) = _kinematics_at(trs, ip, tt0, te)
         y_end[ip] = np.einsum("nij,nj->ni", Ep, Yk0[ip]) + u0p * a0[:, None] + u1p * ae[:, None]
         out_0 = _end_outputs(mech, c0, hv0, Yk0[ip], a0, v0)
@@ -1146,12 +1161,12 @@ def propagate(
         red.peak_power[ip] = np.maximum(red.peak_power[ip], out_1["travel_power"])
         red.hoist_peak[ip] = np.maximum(red.hoist_peak[ip], out_1["hoist_power"])
         if lp is not None:
-            at_end = np.zeros((N, 2 * lr.count + 1, 1))
-            at_end[ip, :, 0] = out_1["loads"]
-            f_end = np.zeros((N, 1))
-            f_end[ip, 0] = out_1["force"]
-            lp.add(at_end, f_end, part[:, None])
-            end_moment = at_end[:, : lr.count, 0]
+            at_end = np.zeros((1, 2 * lr.count + 1, N))
+            at_end[0][:, ip] = out_1["loads"].T
+            f_end = np.zeros((1, N))
+            f_end[0, ip] = out_1["force"]
+            lp.add(at_end, f_end, part[None, :])
+            end_moment = at_end[0, : lr.count].T
     dur = np.maximum(t_end, 1e-300)
     rms = np.sqrt(np.maximum(red.f2, 0.0) / dur)
     rms[t_end <= 0] = 0.0
@@ -1173,10 +1188,10 @@ def propagate(
         hist_dec = _decay_loads(mech, co_rest, E_r[None], y_end, d, ready - t_end, lp, after)
         struct = lp.result(lr)
         if history is not None:
-            M = np.concatenate(moments, axis=2)  # (N, k, n + 1)
+            M = np.concatenate(moments, axis=0)  # (n + 1, k, N)
             rev = []
             for j in range(N):
-                parts = [M[j, :, : k0[j] + 1]]
+                parts = [M[: k0[j] + 1, :, j].T]
                 if part[j]:
                     parts.append(end_moment[j][:, None])
                 parts.append(hist_dec[j])
@@ -1206,7 +1221,9 @@ def propagate(
         **struct,
     )
     if keep:
-        cat = {k: np.concatenate(v, axis=-1) for k, v in samples.items()}
+        cat = {k: np.concatenate(v, axis=-1) for k, v in samples.items() if k != "loads"}
+        if "loads" in samples:  # per move: (N, s, n)
+            cat["loads"] = np.concatenate(samples["loads"], axis=0).transpose(2, 1, 0)
         return batch, {
             "time": tg,
             "fork_error": cat["fork"],
@@ -1254,16 +1271,18 @@ def _decay_loads(mech, co_rest, E, y_end, d, wait, lp: _LoadPeaks, after) -> lis
     y = y_end.T.copy()  # (m, N)
     for j0 in range(0, J, C):
         c = min(C, J - j0)
-        block = np.einsum("cij,jn->nic", P[:c], y)  # samples j0 + 1 .. j0 + c, (N, m, c)
         tj = d * np.arange(j0 + 1, j0 + c + 1)
-        loads = np.einsum("sm,nmc->nsc", rows_y, block)
-        force = np.einsum("m,nmc->nc", force_y, block)
-        lp.add(loads, force, tj[None, :] <= wait[:, None] + 1e-12)
+        cols = np.flatnonzero(span >= tj[0] - 1e-12)  # the moves whose decay is still kept
+        yc = y[:, cols]
+        block = np.matmul(P[:c], yc)  # samples j0 + 1 .. j0 + c, (c, m, n)
+        loads = np.matmul(rows_y, block)  # (c, s, n)
+        force = np.einsum("m,cmn->cn", force_y, block)
+        lp.add(loads, force, tj[:, None] <= wait[cols][None, :] + 1e-12, cols)
         if hist is not None:
-            inside = tj[None, :] <= after[:, None] + 1e-12
-            for n in np.flatnonzero(inside[:, 0]):
-                hist[n].append(loads[n][:k][:, inside[n]])
-        y = P[c - 1] @ y
+            inside = tj[None, :] <= after[cols][:, None] + 1e-12
+            for i in np.flatnonzero(inside[:, 0]):
+                hist[cols[i]].append(loads[inside[i], :k, i].T)
+        y[:, cols] = P[c - 1] @ yc
     if hist is None:
         return None
     return [np.concatenate(h, axis=1) if h else np.zeros((k, 0)) for h in hist]
