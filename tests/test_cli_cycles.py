@@ -216,6 +216,15 @@ def test_text_output_and_single_cycles_only(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["crane.toml", "rack.toml"]
 
 
+def test_worker_processes_print_the_same_json(tmp_path, capsys, run):
+    """--processes 2 computes the legs on two worker processes: the JSON is the serial one."""
+    crane, rack = _inputs(tmp_path)
+    assert main(_args(crane, rack, "--json", "--quiet", "--processes", "2")) == 0
+    data = json.loads(capsys.readouterr().out)
+    _, _, serial, _ = run
+    assert data["strategies"] == serial["strategies"]
+
+
 @pytest.mark.parametrize(
     ("more", "needle"),
     [
@@ -225,6 +234,10 @@ def test_text_output_and_single_cycles_only(tmp_path, capsys):
         (("--seed", "-1"), "--seed"),
         (("--level-pairs", "1"), "--level-pairs"),
         (("--max-samples", "100"), "--max-samples"),
+        (("--processes", "0"), "--processes"),
+        (("--fastest-samples", "3"), "--fastest-samples"),
+        (("--scheduler", "no where"), "--scheduler"),
+        (("--processes", "2", "--workers", "2"), "--workers"),
     ],
 )
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys, more, needle):

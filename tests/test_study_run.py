@@ -143,7 +143,7 @@ def dask_client():
     """One real Dask LocalCluster of two single-threaded worker processes for this module
     (``backend="dask"`` starting its own cluster is tested in test_study_pool.py)."""
     pytest.importorskip("distributed")
-    from stackercrane.studies.sweep.run import start_local_cluster
+    from stackercrane.studies.sweep.backends import start_local_cluster
 
     client = start_local_cluster(2)
     yield client

@@ -11,8 +11,8 @@ import xarray as xr
 
 from stackercrane import ParameterError
 from stackercrane.cli import main
+from stackercrane.studies.sweep import backends as study_backends
 from stackercrane.studies.sweep import open_study, parse_spec, parts_folder, run_study
-from stackercrane.studies.sweep import run as study_run
 from stackercrane.studies.sweep.spec import chunk_shape
 
 SPEC = """
@@ -138,7 +138,7 @@ def test_a_run_that_fails_before_a_chunk_leaves_nothing(spec, tmp_path, monkeypa
     out = tmp_path / "f.nc"
     with pytest.raises(ParameterError, match="scheduler"):
         run_study(spec, out, scheduler="")
-    monkeypatch.setattr(study_run, "CONNECT_TIMEOUT_S", 0.5)  # nothing listens on port 9
+    monkeypatch.setattr(study_backends, "CONNECT_TIMEOUT_S", 0.5)  # nothing listens on port 9
     with pytest.raises(ParameterError, match="cannot reach"):
         run_study(spec, out, scheduler="tcp://127.0.0.1:9")
     assert list(tmp_path.iterdir()) == []

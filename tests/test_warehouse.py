@@ -246,3 +246,85 @@ def test_bad_strategies_and_cycles():
         rack_cycles(crane, rack, ("zv", "warp"))
     with pytest.raises(ParameterError, match="cycles"):
         rack_cycles(crane, rack, ("zv",), cycles=("triple",))
+
+
+# ------------------------------------------------------------------ backends
+def _small_rack() -> Rack:
+    return Rack(
+        np.array([8.0, 20.0, 34.0]),
+        np.array([2.0, 15.0, 26.0]),
+        io_points=[[0.0, 1.0]],
+        travel=AxisLimits(3.5, 1.2, 2.5),
+        hoist=AxisLimits(1.2, 1.0, 2.0),
+    )
+
+
+def test_every_backend_gives_the_same_cycles():
+    """Serial, two local processes and a two-worker Dask cluster: the same numbers, bit for
+    bit (the legs are cut into other tasks than the serial order, the unit shaper designs
+    cover one damping range whatever leg comes first, every backend has one BLAS thread)."""
+    crane, rack = crane_30m(), _small_rack()
+    opts = {"strategies": ("unshaped", "zvd"), "level_pairs": 3, "column_pairs": 2, "seed": 3}
+    serial = rack_cycles(crane, rack, **opts)
+    seen: list[tuple[int, int]] = []
+    procs = rack_cycles(
+        crane,
+        rack,
+        backend="processes",
+        workers=2,
+        progress=lambda d, t: seen.append((d, t)),
+        **opts,
+    )
+    dask = rack_cycles(crane, rack, backend="dask", workers=2, **opts)
+    for other in (procs, dask):
+        assert other.strategies == serial.strategies
+        for s in serial.strategies:
+            for key, value in serial.single[s].items():
+                np.testing.assert_array_equal(other.single[s][key], value)
+            assert other.dual[s] == serial.dual[s]
+            assert other.fem[s] == serial.fem[s]
+    # the progress counts batches of legs up to their total
+    assert seen[-1][0] == seen[-1][1] and [d for d, _ in seen] == sorted(d for d, _ in seen)
+
+
+def test_bad_backend_names_the_parameter():
+    crane, rack = crane_30m(), _small_rack()
+    with pytest.raises(ParameterError, match="backend"):
+        rack_cycles(crane, rack, ("zv",), backend="cluster")
+    with pytest.raises(ParameterError, match="workers"):
+        rack_cycles(crane, rack, ("zv",), backend="processes", workers=0)
+    with pytest.raises(ParameterError, match="scheduler"):
+        rack_cycles(crane, rack, ("zv",), scheduler="not an address")
+
+
+def test_fastest_strategy_on_worker_processes():
+    """The robust fastest move over a rack, its linear programs on two processes: every leg's
+    travel takes the time of ``fastest_move`` for its distance, computed here on its own
+    (no payload, so that the laden and the empty crane are the same crane), and each single
+    cycle is the later of travel and hoist twice, plus the handling and the fork's waiting."""
+    from stackercrane.control.fastest import fastest_move
+
+    crane = crane_30m()
+    crane = replace(crane, lifting_carriage=replace(crane.lifting_carriage, payload=0.0))
+    travel_limits, hoist_limits = AxisLimits(3.0, 1.0, 2.0), AxisLimits(1.2, 1.0, 2.0)
+    rack = Rack(
+        np.array([12.0]),
+        np.array([3.0, 20.0]),
+        io_points=[[0.0, 1.0]],
+        travel=travel_limits,
+        hoist=hoist_limits,
+    )
+    res = rack_cycles(crane, rack, ("fastest",), cycles=("single",), backend="processes", workers=2)
+    lv = rack.level_positions
+    hs = sorted({float(lv[0]), float(lv[lv.size // 2]), float(lv[-1])})
+    models = [crane.model(load_position=h) for h in hs]
+    travel = fastest_move(models, 12.0, travel_limits.as_tuple(), rack.tolerance, hs)
+    t_travel = travel.profile.duration
+    got = res.single["fastest"]
+    for i, h in enumerate(lv):
+        t_hoist = motion.point_to_point(
+            float(h) - 1.0, v_max=1.2, a_max=1.0, j_max=2.0, start=1.0
+        ).duration
+        expected = 2.0 * max(t_travel, t_hoist) + rack.pick_time + rack.drop_time
+        assert got["time"][i, 0] == pytest.approx(expected + got["waiting"][i, 0], abs=1e-9)
+    assert np.all(got["time"] >= res.single["rigid"]["time"] - 1e-9)

@@ -207,7 +207,7 @@ def test_legs_interpolated_along_the_distance(monkeypatch):
         return own(self, "zvd" if strategy == "fastest" else strategy, distances, hoist)
 
     monkeypatch.setattr(strat.Planner, "travels", travels)
-    monkeypatch.setattr(strat.Planner, "prefetch_fastest", lambda self, d, workers=1: None)
+    monkeypatch.setattr(strat.Planner, "prefetch_fastest", lambda self, d, session=None: None)
     crane = Crane()
     rack = Rack.from_dict({"rack": {"length": 80.0, "columns": 20, "levels": 4}}, crane)
     res = rack_cycles(

@@ -27,6 +27,7 @@ import tempfile
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -652,3 +653,42 @@ def run_guarded(func: Callable[[], int | None], prog: str) -> int:
 def split_argv(argv: Sequence[str] | None) -> list[str]:
     """``sys.argv[1:]`` when ``argv`` is None."""
     return list(sys.argv[1:] if argv is None else argv)
+
+
+def add_backend_arguments(p: argparse.ArgumentParser, processes_help: str | None = None) -> None:
+    """``--processes``, ``--workers``, ``--scheduler`` or ``--serial`` (the study backends)."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        metavar="N",
+        type=positive_int,
+        help="start a Dask LocalCluster of N single-threaded workers (needs the [sweep] extra)",
+    )
+    where.add_argument(
+        "--scheduler", metavar="ADDRESS", help="use a running Dask scheduler at ADDRESS"
+    )
+    where.add_argument(
+        "--processes",
+        metavar="N",
+        type=positive_int,
+        help=processes_help or "use N local worker processes",
+    )
+    where.add_argument(
+        "--serial", action="store_true", help="compute in this process (the default)"
+    )
+
+
+def backend_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments ``backend``, ``workers``, ``scheduler`` of the API."""
+    from ..studies.sweep.backends import check_scheduler
+
+    if args.workers is not None:
+        return {"backend": "dask", "workers": args.workers}
+    if args.processes is not None:
+        return {"backend": "processes", "workers": args.processes}
+    if args.scheduler is not None:
+        try:
+            return {"backend": "dask", "scheduler": check_scheduler(args.scheduler)}
+        except ParameterError as err:
+            raise CliError(f"--scheduler: {err.requirement}") from None
+    return {"backend": "serial"}

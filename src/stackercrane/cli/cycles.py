@@ -12,8 +12,10 @@ from ..core.files import FIGURE_FORMATS
 from ..core.validation import ParameterError
 from ._common import (
     CliError,
+    add_backend_arguments,
     add_crane_arguments,
     add_limit_arguments,
+    backend_from_args,
     check_finite,
     check_input_file,
     check_out_folder,
@@ -51,7 +53,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "and what sway costs against a rigid mast. With --out DIR, writes cycles_<strategy>.csv "
         "(one row per compartment), strategies.csv, cycles.nc (CF-1.10 NetCDF4), summary.json "
         "and the figures, all or none. Progress is shown on stderr. Computed in this process "
-        "(one BLAS thread).",
+        "(one BLAS thread), or on local worker processes or Dask (--processes, --workers, "
+        "--scheduler): the same numbers on every backend.",
     )
     add_crane_arguments(p, elements=True)
     p.add_argument(
@@ -102,6 +105,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=3,
         help="modes of the mast kept in the move simulation (default 3)",
     )
+    p.add_argument(
+        "--fastest-samples",
+        metavar="N",
+        type=positive_int,
+        help="the fastest strategy: its linear programs at N travel distances (>= 4) "
+        "spread over the rack, every leg interpolated between them (default: one program "
+        "per travel distance)",
+    )
+    add_backend_arguments(p)
     p.add_argument("--out", metavar="DIR", help="write the tables, dataset and figures here")
     p.add_argument(
         "--format",
@@ -264,6 +276,9 @@ def run(args: argparse.Namespace) -> int:
         check_output(Path(args.out) / DATASET_NAME)  # the NetCDF engine is there before any work
     if args.level_pairs < 2:
         raise CliError("--level-pairs: expected an integer >= 2 (a confidence interval)")
+    if args.fastest_samples is not None and args.fastest_samples < 4:
+        raise CliError("--fastest-samples: expected an integer >= 4")
+    backend = backend_from_args(args)
     crane = crane_from_args(args, limits)
     model_from(crane, limits)
     rack = _read_rack(args, crane, limits)
@@ -293,6 +308,8 @@ def run(args: argparse.Namespace) -> int:
                 seed=args.seed,
                 modes=args.modes,
                 progress=progress,
+                fastest_samples=args.fastest_samples,
+                **backend,
             )
     finally:
         if bar is not None:

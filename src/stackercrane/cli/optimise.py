@@ -5,42 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
 
-from ._common import CliError, add_limit_arguments, limits_from_args, positive_int
-
-
-def add_backend_arguments(p: argparse.ArgumentParser) -> None:
-    """``--processes``, ``--workers``, ``--scheduler`` or ``--serial``, as for ``sweep``."""
-    where = p.add_mutually_exclusive_group()
-    where.add_argument(
-        "--workers",
-        metavar="N",
-        type=positive_int,
-        help="start a Dask LocalCluster of N single-threaded workers (needs the [sweep] extra)",
-    )
-    where.add_argument(
-        "--scheduler", metavar="ADDRESS", help="use a running Dask scheduler at ADDRESS"
-    )
-    where.add_argument(
-        "--processes", metavar="N", type=positive_int, help="use N local worker processes"
-    )
-    where.add_argument(
-        "--serial", action="store_true", help="compute in this process (the default)"
-    )
-
-
-def backend_from_args(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments ``backend``, ``workers``, ``scheduler`` of the API."""
-    from ..studies.sweep.run import check_scheduler
-
-    if args.workers is not None:
-        return {"backend": "dask", "workers": args.workers}
-    if args.processes is not None:
-        return {"backend": "processes", "workers": args.processes}
-    if args.scheduler is not None:
-        return {"backend": "dask", "scheduler": check_scheduler(args.scheduler)}
-    return {"backend": "serial"}
+from ._common import (
+    CliError,
+    add_backend_arguments,
+    add_limit_arguments,
+    backend_from_args,
+    limits_from_args,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

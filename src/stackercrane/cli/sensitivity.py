@@ -7,8 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from ._common import add_limit_arguments, limits_from_args
-from .optimise import add_backend_arguments, backend_from_args
+from ._common import add_backend_arguments, add_limit_arguments, backend_from_args, limits_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

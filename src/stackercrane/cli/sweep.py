@@ -6,7 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from ._common import CliError, add_limit_arguments, limits_from_args, positive_int
+from ._common import (
+    CliError,
+    add_backend_arguments,
+    add_limit_arguments,
+    backend_from_args,
+    limits_from_args,
+    positive_int,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,25 +33,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument(
         "--out", metavar="FILE", required=True, help="dataset to write: .nc (NetCDF4) or .zarr"
     )
-    where = p.add_mutually_exclusive_group()
-    where.add_argument(
-        "--workers",
-        metavar="N",
-        type=positive_int,
-        help="start a Dask LocalCluster of N single-threaded workers (needs the [sweep] extra)",
-    )
-    where.add_argument(
-        "--scheduler", metavar="ADDRESS", help="use a running Dask scheduler at ADDRESS"
-    )
-    where.add_argument(
-        "--processes",
-        metavar="N",
-        type=positive_int,
-        help="use N local worker processes, no Dask needed; a study too small to repay "
-        "their start-up is computed in this process (and the output says so)",
-    )
-    where.add_argument(
-        "--serial", action="store_true", help="compute in this process (the default)"
+    add_backend_arguments(
+        p,
+        processes_help="use N local worker processes, no Dask needed; a study too small to "
+        "repay their start-up is computed in this process (and the output says so)",
     )
     p.add_argument("--resume", action="store_true", help="continue an interrupted run")
     p.add_argument(
@@ -63,7 +55,6 @@ def run(args: argparse.Namespace) -> int:
     """Execute ``stackercrane sweep``."""
     from ..studies.sweep import WorkerLostError, load_spec, parts_folder, run_study
     from ..studies.sweep.dataset import check_output
-    from ..studies.sweep.run import check_scheduler
     from ._common import check_input_file, check_out_file, one_line
 
     limits = limits_from_args(args)
@@ -80,16 +71,10 @@ def run(args: argparse.Namespace) -> int:
     check_output(out)  # the engine is there before any work
     if out.suffix.lower() == ".zarr" and out.exists() and not out.is_dir():
         raise CliError(f"--out: exists and is not a Zarr store (a folder): {out}")
-    if args.scheduler is not None:
-        check_scheduler(args.scheduler)
+    where = backend_from_args(args)
     spec = load_spec(spec_path, limits=limits)
-    backend, workers, auto = "serial", None, False
-    if args.workers is not None:
-        backend, workers = "dask", args.workers
-    elif args.processes is not None:
-        backend, workers, auto = "processes", args.processes, True
-    elif args.scheduler is not None:
-        backend = "dask"
+    backend, workers = where["backend"], where.get("workers")
+    auto = backend == "processes"
     notes: list[str] = []
 
     def note(text: str) -> None:

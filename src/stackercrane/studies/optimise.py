@@ -1088,72 +1088,6 @@ def _pareto(f: np.ndarray) -> np.ndarray:
     return idx[np.argsort(f[idx, 0], kind="stable")]
 
 
-class _Session:
-    """The backend of one optimisation: one worker pool or Dask client for every batch.
-
-    ``"processes"``: a :class:`~stackercrane.studies.sweep.pool.WorkerPool`
-    started with the first batch and ended with the run; ``"dask"`` without a
-    client: a client of the scheduler, or of a local cluster, made once.
-    """
-
-    def __init__(
-        self,
-        backend: str,
-        workers: int | None,
-        scheduler: str | None,
-        client: Any,
-        on_note: Callable[[str], None] | None,
-    ) -> None:
-        from .sweep.run import BACKENDS, check_scheduler
-
-        if scheduler is not None:
-            scheduler = check_scheduler(scheduler)
-        if scheduler is not None or client is not None:
-            backend = "dask"
-        if backend not in BACKENDS:
-            raise ParameterError("backend", f"must be one of {', '.join(BACKENDS)}", backend)
-        if workers is not None:
-            from ..core.validation import check_integer
-
-            workers = check_integer("workers", workers, 1)
-        self.backend, self.workers, self.scheduler = backend, workers, scheduler
-        self.client, self.on_note = client, on_note
-        self._pool: Any = None
-        self._own_client: Any = None
-
-    def options(self) -> dict[str, Any]:
-        """Keyword arguments of ``run_study`` for the next batch."""
-        if self.backend == "serial":
-            return {"backend": "serial"}
-        n = self.workers or os.cpu_count() or 1
-        if self.backend == "processes":
-            if self._pool is None:
-                from .sweep.pool import WorkerPool
-                from .sweep.run import evaluate_chunk
-
-                self._pool = WorkerPool(evaluate_chunk, n, on_note=self.on_note)
-            return {"pool": self._pool, "workers": n}
-        if self.client is None and self._own_client is None:
-            from .sweep.run import _connect, start_local_cluster
-
-            self._own_client = (
-                _connect(self.scheduler) if self.scheduler else start_local_cluster(n)
-            )
-        return {"client": self.client or self._own_client, "workers": n}
-
-    def close(self) -> None:
-        """End the pool, or the client made here (and its local cluster)."""
-        if self._pool is not None:
-            self._pool.close()
-            self._pool = None
-        if self._own_client is not None:
-            cluster = self._own_client.cluster if self.scheduler is None else None
-            self._own_client.close()
-            if cluster is not None:
-                cluster.close()
-            self._own_client = None
-
-
 def optimise(
     spec: OptimiseSpec,
     *,
@@ -1186,17 +1120,18 @@ def optimise(
     """
     import sys
 
-    from .sweep.run import run_study
+    from .sweep.backends import Session
+    from .sweep.run import evaluate_chunk, run_study
 
     if not isinstance(spec, OptimiseSpec):
         raise ParameterError("spec", "must be an OptimiseSpec (see load_optimise)", spec)
     stream = None if not progress else (sys.stderr if progress is True else progress)
     t0 = time.perf_counter()
 
-    session = _Session(backend, workers, scheduler, client, on_note)
+    session = Session(backend, workers, scheduler, client, on_note)
 
     def run(study: StudySpec) -> xr.Dataset:
-        return run_study(study, on_note=on_note, **session.options())
+        return run_study(study, on_note=on_note, **session.options(evaluate_chunk))
 
     def report(batch: int, evaluations: int) -> None:
         if stream is not None:

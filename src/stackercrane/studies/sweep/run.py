@@ -50,6 +50,7 @@ import numpy as np
 
 from ...core.validation import ParameterError, check_integer
 from ...crane.parameters import Crane
+from .backends import BACKENDS, check_backend, compute
 from .quantities import Point, Variable, with_swept_options
 from .spec import StudySpec
 
@@ -67,16 +68,12 @@ __all__ = [
     "variables",
 ]
 
-#: execution backends
-BACKENDS = ("serial", "processes", "dask")
 _INVALID_ERRORS = (ParameterError, np.linalg.LinAlgError, ArithmeticError)
 #: estimated wall time to start a pool of worker processes (the forkserver
 #: imports the package once, about 1 s on the 2-core machine of docs/speed)
 STARTUP_SECONDS = 1.0
 #: chunks per worker when the chunk size is chosen from the number of workers
 _CHUNKS_PER_WORKER = 4
-#: how long to try to reach a Dask scheduler given by its address (s)
-CONNECT_TIMEOUT_S = 10.0
 
 
 def single_blas_thread() -> contextlib.AbstractContextManager[Any]:
@@ -332,78 +329,6 @@ class TextProgress:
 
 
 # --------------------------------------------------------------- backends
-def _serial(tasks: list[ChunkTask]) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
-    for task in tasks:
-        yield task.index, evaluate_chunk(task)
-
-
-def _import_distributed() -> Any:
-    try:
-        import distributed
-    except ImportError:
-        raise ParameterError(
-            "backend",
-            "dask needs the optional package distributed (pip install 'stackercrane[sweep]')",
-        ) from None
-    return distributed
-
-
-def _dask(
-    tasks: list[ChunkTask], client: Any, key: str
-) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
-    distributed = _import_distributed()
-    futures = [
-        client.submit(evaluate_chunk, t, key=f"stackercrane-{key}-chunk-{t.index}", retries=3)
-        for t in tasks
-    ]
-    index = {f.key: t.index for f, t in zip(futures, tasks, strict=True)}
-    try:
-        for fut in distributed.as_completed(futures):
-            yield index[fut.key], fut.result()
-    finally:
-        for fut in futures:
-            fut.release()
-
-
-def start_local_cluster(workers: int) -> Any:
-    """A Dask ``Client`` on a new ``LocalCluster(n_workers=workers, threads_per_worker=1)``.
-
-    Close it with ``client.close(); client.cluster.close()``.
-    """
-    import logging
-
-    distributed = _import_distributed()
-    cluster = distributed.LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
-    return distributed.Client(cluster)
-
-
-def check_scheduler(address: object) -> str:
-    """A Dask scheduler address (``tcp://host:port`` or ``host:port``), checked for form only."""
-    if not isinstance(address, str) or not address.strip() or any(c.isspace() for c in address):
-        raise ParameterError(
-            "scheduler",
-            "must be the address of a Dask scheduler, e.g. tcp://10.0.0.5:8786",
-            address,
-        )
-    return address
-
-
-def _connect(address: str) -> Any:
-    distributed = _import_distributed()
-    try:
-        return distributed.Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
-    except (OSError, TimeoutError, ValueError) as err:
-        raise ParameterError(
-            "scheduler", f"cannot reach a Dask scheduler at {address} ({err})"
-        ) from None
-
-
 # -------------------------------------------------------------- planning
 def pool_chunk_size(points: int, workers: int, largest: int) -> int:
     """Points per chunk for a pool: about four chunks per worker, at most ``largest``."""
@@ -506,20 +431,9 @@ def run_study(
     if not isinstance(spec, StudySpec):
         raise ParameterError("spec", "must be a StudySpec (see load_spec)", spec)
     fmt = check_output(out) if out is not None else None
-    if scheduler is not None:
-        scheduler = check_scheduler(scheduler)
-    if scheduler is not None or client is not None:
-        backend = "dask"
-    if pool is not None:
-        if scheduler is not None or client is not None:
-            raise ParameterError("pool", "cannot be given with a Dask scheduler or client")
-        backend = "processes"
-        workers = pool.workers if workers is None else workers
-    if backend not in BACKENDS:
-        raise ParameterError("backend", f"must be one of {', '.join(BACKENDS)}", backend)
+    backend, n_workers, scheduler = check_backend(backend, workers, scheduler, client, pool)
     if chunk_size is not None:
         spec = replace(spec, chunk_size=check_integer("chunk_size", chunk_size, 1))
-    n_workers = (os.cpu_count() or 1) if workers is None else check_integer("workers", workers, 1)
     note = on_note or (lambda text: None)
 
     if backend == "processes" and serial_when_faster:
@@ -557,29 +471,23 @@ def run_study(
     if bar is not None:
         bar.update(finished, done_points, force=True)
 
-    own_client = None
-    stream: Iterable[tuple[int, dict[str, np.ndarray]]] = ()
+    stream: Iterator[tuple[int, dict[str, np.ndarray]]] = iter(())
     completed = False
     try:
-        from .pool import run_pool, terminate_as_interrupt
+        from .pool import terminate_as_interrupt
 
         with terminate_as_interrupt():
-            if not tasks:
-                pass
-            elif backend == "serial":
-                stream = _serial(tasks)
-            elif backend == "processes" and pool is not None:
-                stream = pool.run(tasks)  # the pool's workers stay for the next study
-            elif backend == "processes":
-                stream = run_pool(evaluate_chunk, tasks, n_workers, on_note=note)
-            else:
-                if client is None:
-                    own_client = (
-                        _connect(scheduler)
-                        if scheduler is not None
-                        else start_local_cluster(n_workers)
-                    )
-                stream = _dask(tasks, client or own_client, spec.fingerprint[:16])
+            stream = compute(
+                evaluate_chunk,
+                tasks,
+                backend=backend,
+                workers=n_workers,
+                scheduler=scheduler,
+                client=client,
+                pool=pool if backend == "processes" else None,
+                on_note=note,
+                key=f"{spec.fingerprint[:16]}-chunk",
+            )
             for index, arrays in stream:
                 if store is not None:
                     store.write(index, arrays)
@@ -593,17 +501,10 @@ def run_study(
                     on_chunk(index)
             completed = True
     finally:
-        close = getattr(stream, "close", None)
-        if close is not None:
-            close()  # ends the pool, cancels what is still queued
+        stream.close()  # ends the pool or cluster started here, cancels what is queued
         if bar is not None:
             bar.update(finished, done_points, force=True)
             bar.close()
-        if own_client is not None:
-            cluster = own_client.cluster if scheduler is None else None
-            own_client.close()
-            if cluster is not None:
-                cluster.close()
         if store is not None and not completed and store.created and not store.done.any():
             store.remove()  # nothing finished: leave nothing behind
 

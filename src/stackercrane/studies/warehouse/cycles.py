@@ -40,6 +40,7 @@ W⁺/η - η ρ |W⁻| with the drive's efficiency η and recovered fraction ρ.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
@@ -115,6 +116,8 @@ class _Context:
     ) -> None:
         rack.for_crane(crane)
         self.modes = modes
+        self.cascade_given = cascade
+        self.fastest_samples = fastest_samples
         self.fastest_grid = None
         if fastest_samples is not None:
             # distances at which the fastest strategy is computed exactly, spanning every
@@ -132,6 +135,9 @@ class _Context:
         self.mech = {k: engine.mechanics(c, modes) for k, c in self.crane.items()}
         shared: dict = {}  # the unit shaper designs, shared by the two planners
         self.plan = {k: Planner(c, rack, shapers=shared) for k, c in self.crane.items()}
+        spans = [p.zeta_range() for p in self.plan.values()]
+        for p in self.plan.values():  # one design range whatever the order of the legs
+            p.design_span = (min(a for a, _ in spans), max(b for _, b in spans))
         self._rigid_travel: dict[tuple[bool, float], tuple[float, ...]] = {}
         self.cascade = {
             k: default_cascade(crane) if cascade is None else cascade for k in self.crane
@@ -444,6 +450,94 @@ class RackCycles:
         )
 
 
+@dataclass(frozen=True)
+class _LegJob:
+    """A batch of legs: one hoist ``h0`` → ``h1`` (m) with many travel ``distances`` (m)."""
+
+    h0: float
+    h1: float
+    distances: np.ndarray
+    laden: bool
+
+
+@dataclass(frozen=True)
+class _LegTask:
+    """Batches of legs for a worker: the crane, the rack and everything to rebuild the context."""
+
+    index: int
+    crane: Crane
+    rack: Rack
+    modes: int
+    cascade: object
+    fastest_samples: int | None
+    fastest: dict[bool, dict]
+    strategies: tuple[str, ...]
+    jobs: tuple[_LegJob, ...]
+
+
+def _leg_task(task: _LegTask) -> list[dict[str, Legs]]:
+    """The legs of every job of ``task`` (in a worker, with one BLAS thread)."""
+    from ..sweep.run import single_blas_thread
+
+    with single_blas_thread():
+        ctx = _Context(task.crane, task.rack, task.modes, task.cascade, task.fastest_samples)
+        for laden, known in task.fastest.items():
+            ctx.plan[laden].add_fastest(known)
+        return [ctx.legs(task.strategies, j.h0, j.h1, j.distances, j.laden) for j in task.jobs]
+
+
+#: batches of legs per task sent to a worker: about this many tasks per worker
+_TASKS_PER_WORKER = 3
+
+
+def _run_jobs(
+    ctx: _Context,
+    strategies: tuple[str, ...],
+    jobs: list[_LegJob],
+    session,
+    progress: Callable[[int, int], None] | None,
+) -> list[dict[str, Legs]]:
+    """The legs of every job, in order, computed here or on the session's workers."""
+    total = len(jobs)
+    out: list[dict[str, Legs] | None] = [None] * total
+    done = 0
+    if session.backend == "serial":
+        from ..sweep.run import single_blas_thread
+
+        with single_blas_thread():
+            for i, j in enumerate(jobs):
+                out[i] = ctx.legs(strategies, j.h0, j.h1, j.distances, j.laden)
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+        return out  # type: ignore[return-value]
+    n_tasks = max(1, min(total, _TASKS_PER_WORKER * session.workers))
+    bounds = np.linspace(0, total, n_tasks + 1).round().astype(int)
+    known = {laden: ctx.plan[laden].fastest_known() for laden in (True, False)}
+    tasks = [
+        _LegTask(
+            i,
+            ctx.crane[True],
+            ctx.rack,
+            ctx.modes,
+            ctx.cascade_given,
+            ctx.fastest_samples,
+            known,
+            strategies,
+            tuple(jobs[lo:hi]),
+        )
+        for i, (lo, hi) in enumerate(itertools.pairwise(bounds))
+        if hi > lo
+    ]
+    for index, batch in session.compute(_leg_task, tasks, key="rack-legs"):
+        lo = int(bounds[index])
+        out[lo : lo + len(batch)] = batch
+        done += len(batch)
+        if progress is not None:
+            progress(done, total)
+    return out  # type: ignore[return-value]
+
+
 def rack_cycles(
     crane: Crane,
     rack: Rack,
@@ -458,7 +552,10 @@ def rack_cycles(
     progress: Callable[[int, int], None] | None = None,
     cascade: object = None,
     fastest_samples: int | None = None,
-    workers: int = 1,
+    backend: str = "serial",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: object = None,
 ) -> RackCycles:
     """Every cycle of ``crane`` in ``rack`` for each strategy (module notes).
 
@@ -491,8 +588,18 @@ def rack_cycles(
         crane laden and empty) and interpolate every leg quantity between them
         along the distance (monotone cubic, PCHIP); None: exactly at every
         distance.
-    workers : int
-        Local worker processes for the fastest moves' linear programs (>= 1).
+    backend : {"serial", "processes", "dask"}
+        Where the legs (batches of moves of one hoist) and the fastest
+        moves' linear programs are computed, as for
+        :func:`~stackercrane.studies.sweep.run_study`
+        (:mod:`~stackercrane.studies.sweep.backends`); every backend gives
+        the same numbers (one BLAS thread in the workers).
+    workers : int, optional
+        Local processes or Dask workers (default the number of CPUs).
+    scheduler : str, optional
+        Address of a running Dask scheduler (implies ``"dask"``).
+    client : distributed.Client, optional
+        A Dask client to use (not closed here).
 
     Returns
     -------
@@ -515,44 +622,73 @@ def rack_cycles(
     samples_f = (
         None if fastest_samples is None else check_integer("fastest_samples", fastest_samples, 4)
     )
-    n_workers = check_integer("workers", workers, 1)
-    ctx = _Context(crane, rack, check_integer("modes", modes, 1), cascade, samples_f)
-    if "fastest" in names:
-        x0 = float(rack.io[0])
-        xs = rack.column_positions
-        if ctx.fastest_grid is not None:
-            need = {True: ctx.fastest_grid, False: ctx.fastest_grid}
-        else:
-            fx = rack.fem_targets()[:, 0]
-            single = np.concatenate((np.abs(xs - x0), np.abs(fx - x0)))
-            pairs = np.abs(xs[:, None] - xs[None, :]).ravel() if "dual" in cyc else np.zeros(0)
-            between = np.concatenate((pairs, [abs(fx[1] - fx[0])]))
-            need = {True: single, False: np.concatenate((single, between))}
-        for laden, d in need.items():
-            ctx.plan[laden].prefetch_fastest(d, n_workers)
+    from ..sweep.backends import Session
+    from ..sweep.run import single_blas_thread
+
+    m = check_integer("modes", modes, 1)
+    session = Session(backend, workers, scheduler, client)  # checks the options, starts nothing
+    with single_blas_thread():  # as in the workers: the same numbers on every backend
+        ctx = _Context(crane, rack, m, cascade, samples_f)
     x0, h0 = (float(v) for v in rack.io)
     xs, hs = rack.column_positions, rack.level_positions
     dist = np.abs(xs - x0)
     nl = hs.size
-    total = 4 * nl + (lp if "dual" in cyc else 0) + (5 if "fem" in cyc else 0)
-    done = 0
-
-    def tick():
-        nonlocal done
-        done += 1
-        if progress is not None:
-            progress(done, total)
-
+    # every batch of legs (one hoist, many travels), in the order of the serial computation
+    jobs: list[_LegJob] = [
+        _LegJob(*((h0, float(h)) if direction == "out" else (float(h), h0)), dist, laden)
+        for direction in ("out", "back")
+        for laden in (True, False)
+        for h in hs
+    ]
+    draws = []
+    if "dual" in cyc:
+        rng = np.random.default_rng(seed)
+        nx = xs.size
+        for _ in range(lp):
+            la, lb = (int(v) for v in rng.integers(0, nl, size=2))
+            ca = rng.integers(0, nx, size=cp)
+            cb = rng.integers(0, nx, size=cp)
+            if la == lb and nx > 1:  # A ≠ B: redraw the same compartment
+                same = ca == cb
+                while np.any(same):
+                    cb[same] = rng.integers(0, nx, size=int(np.sum(same)))
+                    same = ca == cb
+            draws.append((la, lb, ca, cb))
+            jobs.append(_LegJob(float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False))
+    if "fem" in cyc:
+        (p1x, p1h), (p2x, p2h) = rack.fem_targets()
+        jobs += [
+            _LegJob(h0, p1h, np.array([p1x - x0]), True),
+            _LegJob(p1h, h0, np.array([p1x - x0]), False),
+            _LegJob(h0, p2h, np.array([p2x - x0]), True),
+            _LegJob(p2h, h0, np.array([p2x - x0]), False),
+            _LegJob(p1h, p2h, np.array([p2x - p1x]), False),
+            _LegJob(p2h, h0, np.array([p2x - x0]), True),
+        ]
+    with session:
+        if "fastest" in names:
+            if ctx.fastest_grid is not None:
+                need = {True: ctx.fastest_grid, False: ctx.fastest_grid}
+            else:
+                need = {
+                    laden: np.concatenate([j.distances for j in jobs if j.laden == laden])
+                    for laden in (True, False)
+                }
+            with single_blas_thread():
+                for laden, d in need.items():
+                    ctx.plan[laden].prefetch_fastest(
+                        d, None if session.backend == "serial" else session
+                    )
+        results = _run_jobs(ctx, all_names, jobs, session, progress)
     legs: dict[tuple[str, bool], dict[str, list[Legs]]] = {}
+    nxt = 0  # the next batch of results
     for direction in ("out", "back"):
         for laden in (True, False):
             rows: dict[str, list[Legs]] = {s: [] for s in all_names}
-            for h in hs:
-                a, b = (h0, h) if direction == "out" else (h, h0)
-                res = ctx.legs(all_names, a, b, dist, laden)
+            for _ in hs:
                 for s in all_names:
-                    rows[s].append(res[s])
-                tick()
+                    rows[s].append(results[nxt][s])
+                nxt += 1
             legs[(direction, laden)] = rows
     hand = rack.pick_time + rack.drop_time
     single: dict[str, dict[str, np.ndarray]] = {}
@@ -577,23 +713,12 @@ def rack_cycles(
     dual: dict[str, dict[str, float]] = {}
     samples = 0
     if "dual" in cyc:
-        rng = np.random.default_rng(seed)
-        nx = xs.size
         means_t = {s: [] for s in all_names}
         means_e = {s: [] for s in all_names}
         worst = dict.fromkeys(all_names, 0.0)
-        for _ in range(lp):
-            la, lb = (int(v) for v in rng.integers(0, nl, size=2))
-            ca = rng.integers(0, nx, size=cp)
-            cb = rng.integers(0, nx, size=cp)
-            if la == lb and nx > 1:  # A ≠ B: redraw the same compartment
-                same = ca == cb
-                while np.any(same):
-                    cb[same] = rng.integers(0, nx, size=int(np.sum(same)))
-                    same = ca == cb
-            between = ctx.legs(
-                all_names, float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False
-            )
+        for la, lb, ca, cb in draws:
+            between = results[nxt]
+            nxt += 1
             for s in all_names:
                 out_l = legs[("out", True)][s][la]
                 back_l = legs[("back", True)][s][lb]
@@ -604,7 +729,6 @@ def rack_cycles(
                 means_e[s].append(float(np.mean(cyc_s["energy"])))
                 worst[s] = max(worst[s], float(np.max(cyc_s["worst_waiting"])))
             samples += cp
-            tick()
         for s in all_names:
             t = np.array(means_t[s])
             e = np.array(means_e[s])
@@ -617,18 +741,7 @@ def rack_cycles(
             }
     fem: dict[str, dict[str, float]] = {}
     if "fem" in cyc:
-        (p1x, p1h), (p2x, p2h) = rack.fem_targets()
-        o1 = ctx.legs(all_names, h0, p1h, np.array([p1x - x0]), True)
-        tick()
-        b1 = ctx.legs(all_names, p1h, h0, np.array([p1x - x0]), False)
-        tick()
-        o2 = ctx.legs(all_names, h0, p2h, np.array([p2x - x0]), True)
-        tick()
-        b2 = ctx.legs(all_names, p2h, h0, np.array([p2x - x0]), False)
-        tick()
-        m12 = ctx.legs(all_names, p1h, p2h, np.array([p2x - p1x]), False)
-        b2l = ctx.legs(all_names, p2h, h0, np.array([p2x - x0]), True)
-        tick()
+        o1, b1, o2, b2, m12, b2l = results[nxt : nxt + 6]
         for s in all_names:
             c1 = _combine([o1[s], b1[s]], hand)
             c2 = _combine([o2[s], b2[s]], hand)

@@ -249,10 +249,12 @@ class _FastestTask:
 
 
 def _fastest_task(task: _FastestTask):
+    from ..sweep.run import single_blas_thread
     from .engine import fastest_profile
 
-    models = [task.crane.model(load_position=h) for h in task.heights]  # type: ignore[attr-defined]
-    return fastest_profile(models, task.distance, task.limits, task.tolerance, task.heights)
+    with single_blas_thread():
+        models = [task.crane.model(load_position=h) for h in task.heights]  # type: ignore[attr-defined]
+        return fastest_profile(models, task.distance, task.limits, task.tolerance, task.heights)
 
 
 class Planner:
@@ -286,6 +288,8 @@ class Planner:
         self._base: dict[float, object] = {}
         self._robust_travel: dict[float, object] = {}
         self._units = {} if shapers is None else shapers
+        #: damping-ratio range the unit designs cover (None: this crane's, :meth:`zeta_range`)
+        self.design_span: tuple[float, float] | None = None
 
     def zeta_range(self) -> tuple[float, float]:
         """Range of the first held damping ratio over the load range (dense samples)."""
@@ -294,8 +298,13 @@ class Planner:
         return float(np.min(z)), float(np.max(z))
 
     def units(self, kind: str) -> UnitShapers:
-        """The interpolated unit designs of ``kind`` covering this crane's damping ratios."""
-        lo, hi = self.zeta_range()
+        """The interpolated unit designs of ``kind`` covering this crane's damping ratios.
+
+        With :attr:`design_span` set (e.g. to the range of the crane laden and
+        empty, whose planners share the designs), the designs cover that range,
+        so that they do not depend on which planner asked first.
+        """
+        lo, hi = self.zeta_range() if self.design_span is None else self.design_span
         u = self._units.get(kind)
         if u is None or lo < u.lo or hi > u.hi:
             if u is not None:
@@ -400,31 +409,37 @@ class Planner:
             )
         return self._fastest[key]
 
-    def prefetch_fastest(self, distances: object, workers: int = 1) -> None:
-        """Compute the fastest moves for ``distances`` (m) at once, on ``workers`` processes.
+    def prefetch_fastest(self, distances: object, session: object = None) -> None:
+        """Compute the fastest moves for ``distances`` (m) at once, on a study backend.
 
-        The linear programs are independent, one per distance; with
-        ``workers`` > 1 they run on the study backend's local worker processes
-        (:func:`stackercrane.studies.sweep.pool.run_pool`).
+        The linear programs are independent, one per distance; with a
+        :class:`~stackercrane.studies.sweep.backends.Session` (processes or
+        Dask) they run on its workers, otherwise here one after the other.
         """
         d = np.unique(np.round(np.abs(np.asarray(distances, dtype=np.float64)).ravel(), 9))
         todo = [float(x) for x in d if x > 0.0 and float(x) not in self._fastest]
         if not todo:
             return
-        if workers <= 1 or len(todo) == 1:
+        if session is None or len(todo) == 1:
             for x in todo:
                 self.fastest(x)
             return
-        from ..sweep.pool import run_pool
-
         lv = self.rack.level_positions
         hs = sorted({float(lv[0]), float(lv[lv.size // 2]), float(lv[-1])})
         tasks = [
             _FastestTask(i, self.crane, x, self.rack.travel.as_tuple(), self.rack.tolerance, hs)
             for i, x in enumerate(todo)
         ]
-        for i, prof in run_pool(_fastest_task, tasks, workers):
+        for i, prof in session.compute(_fastest_task, tasks, key="fastest-move"):  # type: ignore[attr-defined]
             self._fastest[todo[i]] = prof
+
+    def fastest_known(self) -> dict[float, Profile | None]:
+        """The fastest moves computed so far, by distance (m, rounded to 1e-9)."""
+        return dict(self._fastest)
+
+    def add_fastest(self, profiles: dict[float, Profile | None]) -> None:
+        """Take fastest moves computed elsewhere (:meth:`fastest_known` of the same crane's)."""
+        self._fastest.update(profiles)
 
     def travels(self, strategy: str, distances: object, hoist: Profile) -> list:
         """:class:`~.engine.Travel` of ``strategy`` for each distance (m, >= 0) with ``hoist``."""
