@@ -1,10 +1,12 @@
 """Fatigue of the mast under the rack's duty: damage per cycle and life per strategy.
 
-Every leg of the cycles of :mod:`~stackercrane.studies.warehouse.cycles` is simulated by the batched engine
-(:func:`~stackercrane.studies.warehouse.engine.propagate`) with the bending moment kept at the mast foot
-and at the chosen heights; the stress is σ = M/W with the section modulus
-W there (:mod:`stackercrane.structure.internal_forces`; the moving-mass
-free body of :func:`stackercrane.structure.loads.moving_mass_signals`).
+Every leg of the cycles of :mod:`~stackercrane.studies.warehouse.cycles` is
+simulated by the batched engine
+(:func:`~stackercrane.studies.warehouse.engine.propagate`) with the bending
+moment kept at the mast foot and at the chosen heights; the stress is
+σ = M/W with the section modulus W there
+(:mod:`stackercrane.structure.internal_forces`; the moving-mass free body
+of :func:`stackercrane.structure.loads.moving_mass_signals`).
 
 Histories
 ---------
@@ -17,11 +19,12 @@ its stress is below ``decay_fraction`` (default 0.5) of half the cut-off
 limit, Δσ_L / (2 γ_Ff γ_Mf): from there on no range of the decay reaches
 the cut-off, so none does damage; or until the next leg starts, the
 fork-ready time plus the handling at the leg's end (drop after a laden
-leg, pick after an empty one), whichever is first.  As in :mod:`~stackercrane.studies.warehouse.cycles`
-every leg starts with the mast at rest: the sway left when the next leg
-starts is dropped.  Between two legs the stress pauses at its static value,
-0 (the straight mast carries no bending moment at rest), so a cycle's
-history is its legs' reversals joined by zeros.
+leg, pick after an empty one), whichever is first.  As in
+:mod:`~stackercrane.studies.warehouse.cycles` every leg starts with the
+mast at rest: the sway left when the next leg starts is dropped.  Between
+two legs the stress pauses at its static value, 0 (the straight mast
+carries no bending moment at rest), so a cycle's history is its legs'
+reversals joined by zeros.
 
 Counting and damage
 -------------------
@@ -36,8 +39,9 @@ cycle).  The damage is the Palmgren-Miner sum on the
 Under random storage every compartment is equally likely: the damage of a
 single-command cycle is the exact mean over the grid of the mean of its
 storage and retrieval cycles; that of a dual-command cycle the mean over
-the same two-stage Monte Carlo pairs as :func:`~stackercrane.studies.warehouse.cycles.rack_cycles` (same
-``seed``, ``level_pairs``, ``column_pairs``).  The life in years is
+the same two-stage Monte Carlo pairs as
+:func:`~stackercrane.studies.warehouse.cycles.rack_cycles` (same ``seed``,
+``level_pairs``, ``column_pairs``).  The life in years is
 1 / (hours_per_year × cycles_per_hour × D_cycle); the cycles per hour
 default to the strategy's throughput (3600 s over the mean cycle time).
 SI units: Pa, N·m, s; lives in years.
@@ -249,7 +253,8 @@ def rack_fatigue(
     cycles : sequence of {"single", "dual"}
         Cycles whose damage is computed (single always).
     level_pairs, column_pairs, seed : int
-        The Monte Carlo of the dual-command cycle, as :func:`~stackercrane.studies.warehouse.cycles.rack_cycles`.
+        The Monte Carlo of the dual-command cycle, as
+        :func:`~stackercrane.studies.warehouse.cycles.rack_cycles`.
     modes : int
         Modes of the mast without the carriage kept (default 3).
     decay_fraction : float
