@@ -7,7 +7,11 @@ What :func:`stackercrane.studies.warehouse.rack_cycles` computed
   (level-major) with its travel position ``x_m`` and load position ``h_m``,
   the single-command cycle time, the fork waiting in the cycle and of its
   worst leg (s), the electrical energy of the cycle (J; travel and hoist),
-  the peak and RMS drive force (N) and the peak drive power (W);
+  the peak and RMS drive force (N) and the peak drive power (W), and the
+  mast's worst loads of the cycle's legs (:data:`STRUCTURE_FIELDS`: the
+  bending moment, shear and stress at the foot, the smallest lift margin,
+  the largest traction utilisation; the moment and stress at the further
+  heights of the result), each where it is finite in every compartment;
 * ``strategies.csv``: the per-strategy numbers of
   :meth:`RackCycles.summary` as columns, one row per strategy in the
   order of ``strategy_index`` (:func:`strategy_names` gives the names; CSV
@@ -41,6 +45,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COMPARTMENT_FIELDS",
+    "STRUCTURE_FIELDS",
     "SUMMARY_FIELDS",
     "compartment_table",
     "cycles_dataset",
