@@ -271,6 +271,19 @@ def test_dual_cycles_use_the_pairs_of_rack_cycles():
     assert np.all(fat.dual_damage["zv"] > 0.0)
 
 
+def test_rack_fatigue_on_processes_equals_serial():
+    """The batches of legs on two local processes give the serial numbers bit for bit."""
+    crane = _crane_30m()
+    rack = _small_rack()
+    kw = {"heights": (10.0,), "level_pairs": 2, "column_pairs": 2, "rigid": True}
+    serial = rack_fatigue(crane, rack, ("zv",), **kw)
+    procs = rack_fatigue(crane, rack, ("zv",), backend="processes", workers=2, **kw)
+    for s in ("zv", "rigid"):
+        np.testing.assert_array_equal(procs.single_damage[s], serial.single_damage[s])
+        np.testing.assert_array_equal(procs.dual_damage[s], serial.dual_damage[s])
+        assert procs.mean_single_cycle[s] == serial.mean_single_cycle[s]
+
+
 def test_rack_fatigue_bad_input():
     crane = _crane_30m()
     rack = _small_rack()

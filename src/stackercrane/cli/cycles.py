@@ -367,7 +367,9 @@ def run(args: argparse.Namespace) -> int:
                 heights=heights,
                 traction=args.traction,
             )
-            fatigue = _fatigue(args, crane, rack, strategies, heights, cycles, progress, bar)
+            fatigue = _fatigue(
+                args, crane, rack, strategies, heights, cycles, progress, bar, backend
+            )
     except ParameterError as err:
         raise CliError(str(err)) from None
     finally:
@@ -409,7 +411,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fatigue(args, crane, rack, strategies, heights, cycles, progress, bar):
+def _fatigue(args, crane, rack, strategies, heights, cycles, progress, bar, backend):
     """The fatigue of the rack's duty when asked for (--fatigue), else None."""
     if not args.fatigue:
         return None
@@ -433,6 +435,7 @@ def _fatigue(args, crane, rack, strategies, heights, cycles, progress, bar):
         modes=args.modes,
         rigid=not args.no_rigid,
         progress=progress,
+        **backend,
     )
 
 

@@ -229,6 +229,10 @@ def rack_fatigue(
     rigid: bool = False,
     plant: Crane | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: str = "serial",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: object = None,
 ) -> RackFatigue:
     """Fatigue damage per cycle and life in years of the mast in ``rack`` (module notes).
 
@@ -273,6 +277,10 @@ def rack_fatigue(
         unit load).  Default: ``crane`` itself.
     progress : callable, optional
         Called as progress(done, total) after each batch of moves.
+    backend, workers, scheduler, client
+        Where the batches of legs are computed, as for
+        :func:`~stackercrane.studies.warehouse.cycles.rack_cycles` (every
+        backend gives the same numbers).
 
     Returns
     -------
@@ -303,21 +311,17 @@ def rack_fatigue(
     lp = check_integer("level_pairs", level_pairs, 2)
     cp = check_integer("column_pairs", column_pairs, 1)
     n_modes = check_integer("modes", modes, 1)
-    ctx = _Context(crane, rack, n_modes, heights=heights)
     if plant is not None:
-        from dataclasses import replace
-
         from ...crane.parameters import Crane
 
         if not isinstance(plant, Crane):
             raise ParameterTypeError("plant", "must be a stackercrane.Crane", plant)
-        lc = plant.lifting_carriage
-        variants = {True: plant, False: replace(plant, lifting_carriage=replace(lc, payload=0.0))}
-        ctx.mech = {
-            k: engine.mechanics(c, n_modes, (0.0, *np.atleast_1d(heights)))
-            for k, c in variants.items()
-        }
-        ctx.heights = ctx.mech[True].loads.heights
+    from ..sweep.backends import Session
+    from ..sweep.run import single_blas_thread
+
+    session = Session(backend, workers, scheduler, client)  # checks the options, starts nothing
+    with single_blas_thread():  # as in the workers: the same numbers on every backend
+        ctx = _context(crane, rack, n_modes, heights, plant)
     W = ctx.mech[True].loads.section_modulus
     z = ctx.heights
     if not np.all(np.isfinite(W)):
@@ -334,49 +338,39 @@ def rack_fatigue(
     xs, hs = rack.column_positions, rack.level_positions
     dist = np.abs(xs - x0)
     nl, nc = hs.size, xs.size
-    total = 4 * nl + (lp if "dual" in cyc else 0)
-    done = 0
-
-    def tick() -> None:
-        nonlocal done
-        done += 1
-        if progress is not None:
-            progress(done, total)
-
     sim = names
     names = (*names, "rigid") if rigid else names
-
-    def run(a: float, b: float, d: np.ndarray, laden: bool):
-        """Per strategy (fork-ready times, stress reversals per move and height)."""
-        hoist = ctx.hoist(a, b)
-        plan = ctx.plan[laden]
-        out = {}
-        n = d.size
-        if sim:
-            profiles = [tr for s in sim for tr in plan.travels(s, d, hoist)]
-            after = rack.drop_time if laden else rack.pick_time
-            batch = engine.propagate(
-                ctx.mech[laden], hoist, profiles, rack.tolerance, history=(after, thr)
-            )
-            for i, s in enumerate(sim):
-                sl = slice(i * n, (i + 1) * n)
-                rev = [
-                    tuple(r / w for r, w in zip(hh, W, strict=True)) for hh in batch.histories[sl]
-                ]
-                out[s] = (batch.fork_ready[sl], rev)
-        if rigid:
-            out["rigid"] = _rigid_histories(ctx, laden, hoist, d)
-        return out
-
+    # every batch of legs (one hoist, many travels), in the order of rack_cycles
+    jobs: list[tuple[float, float, np.ndarray, bool]] = [
+        ((h0, float(h)) if direction == "out" else (float(h), h0)) + (dist, laden)
+        for direction in ("out", "back")
+        for laden in (True, False)
+        for h in hs
+    ]
+    draws = []
+    if "dual" in cyc:
+        # the draws of rack_cycles (the same generator calls in the same order)
+        rng = np.random.default_rng(seed)
+        for _ in range(lp):
+            la, lb = (int(v) for v in rng.integers(0, nl, size=2))
+            ca = rng.integers(0, nc, size=cp)
+            cb = rng.integers(0, nc, size=cp)
+            if la == lb and nc > 1:
+                same = ca == cb
+                while np.any(same):
+                    cb[same] = rng.integers(0, nc, size=int(np.sum(same)))
+                    same = ca == cb
+            draws.append((la, lb, ca, cb))
+            jobs.append((float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False))
+    spec = _Spec(crane, rack, n_modes, tuple(np.atleast_1d(heights)), plant, sim, rigid, thr)
+    with session:
+        results = _run_jobs(ctx, spec, jobs, session, progress)
     legs: dict[tuple[str, bool], list[dict]] = {}
+    nxt = 0
     for direction in ("out", "back"):
         for laden in (True, False):
-            rows = []
-            for h in hs:
-                a, b = (h0, h) if direction == "out" else (h, h0)
-                rows.append(run(a, float(b), dist, laden))
-                tick()
-            legs[(direction, laden)] = rows
+            legs[(direction, laden)] = results[nxt : nxt + nl]
+            nxt += nl
     hand = rack.pick_time + rack.drop_time
     k = z.size
     single_damage: dict[str, np.ndarray] = {}
@@ -410,20 +404,11 @@ def rack_fatigue(
     dual_time: dict[str, float] = {}
     samples = 0
     if "dual" in cyc:
-        # the draws of rack_cycles (the same generator calls in the same order)
-        rng = np.random.default_rng(seed)
         means = {s: [] for s in names}
         mtimes = {s: [] for s in names}
-        for _ in range(lp):
-            la, lb = (int(v) for v in rng.integers(0, nl, size=2))
-            ca = rng.integers(0, nc, size=cp)
-            cb = rng.integers(0, nc, size=cp)
-            if la == lb and nc > 1:
-                same = ca == cb
-                while np.any(same):
-                    cb[same] = rng.integers(0, nc, size=int(np.sum(same)))
-                    same = ca == cb
-            between = run(float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False)
+        for la, lb, ca, cb in draws:
+            between = results[nxt]
+            nxt += 1
             for s in names:
                 t_o, r_o = legs[("out", True)][la][s]
                 t_b, r_b = legs[("back", True)][lb][s]
@@ -440,7 +425,6 @@ def rack_fatigue(
                 means[s].append(d_pair.mean(axis=0))
                 mtimes[s].append(float(np.mean(t_o[ca] + t_m + t_b[cb])) + 2.0 * hand)
             samples += cp
-            tick()
         for s in names:
             m = np.array(means[s])
             dual[s] = m.mean(axis=0)
@@ -462,6 +446,114 @@ def rack_fatigue(
         cycles_per_hour=cycles_per_hour,
         samples=samples,
     )
+
+
+def _context(crane, rack, modes: int, heights, plant) -> _Context:
+    """The cycles' context of ``crane``, its mechanics those of ``plant`` when given."""
+    ctx = _Context(crane, rack, modes, heights=heights)
+    if plant is not None:
+        from dataclasses import replace
+
+        lc = plant.lifting_carriage
+        variants = {True: plant, False: replace(plant, lifting_carriage=replace(lc, payload=0.0))}
+        ctx.mech = {
+            k: engine.mechanics(c, modes, (0.0, *np.atleast_1d(heights)))
+            for k, c in variants.items()
+        }
+        ctx.heights = ctx.mech[True].loads.heights
+    return ctx
+
+
+@dataclass(frozen=True, eq=False)
+class _Spec:
+    """What a worker needs to rebuild the context and run batches of legs (picklable)."""
+
+    crane: Crane
+    rack: Rack
+    modes: int
+    heights: tuple
+    plant: Crane | None
+    strategies: tuple[str, ...]  # on the batched engine
+    rigid: bool
+    threshold: np.ndarray  # the decay's moment amplitude of no damage per height, N·m
+
+
+@dataclass(frozen=True, eq=False)
+class _Task:
+    index: int
+    spec: _Spec
+    jobs: tuple
+
+
+def _legs(ctx: _Context, spec: _Spec, job: tuple) -> dict[str, tuple]:
+    """Per strategy (fork-ready times, stress reversals per move and height) of a batch."""
+    a, b, d, laden = job
+    hoist = ctx.hoist(a, b)
+    plan = ctx.plan[laden]
+    W = ctx.mech[laden].loads.section_modulus
+    rack = ctx.rack
+    out = {}
+    n = d.size
+    if spec.strategies:
+        profiles = [tr for s in spec.strategies for tr in plan.travels(s, d, hoist)]
+        after = rack.drop_time if laden else rack.pick_time
+        batch = engine.propagate(
+            ctx.mech[laden], hoist, profiles, rack.tolerance, history=(after, spec.threshold)
+        )
+        for i, s in enumerate(spec.strategies):
+            sl = slice(i * n, (i + 1) * n)
+            rev = [tuple(r / w for r, w in zip(hh, W, strict=True)) for hh in batch.histories[sl]]
+            out[s] = (batch.fork_ready[sl], rev)
+    if spec.rigid:
+        out["rigid"] = _rigid_histories(ctx, laden, hoist, d)
+    return out
+
+
+def _task(task: _Task) -> list[dict[str, tuple]]:
+    """The batches of legs of ``task`` (in a worker, with one BLAS thread)."""
+    from ..sweep.run import single_blas_thread
+
+    sp = task.spec
+    with single_blas_thread():
+        ctx = _context(sp.crane, sp.rack, sp.modes, sp.heights, sp.plant)
+        return [_legs(ctx, sp, job) for job in task.jobs]
+
+
+#: batches of legs per task sent to a worker: about this many tasks per worker
+_TASKS_PER_WORKER = 3
+
+
+def _run_jobs(ctx: _Context, spec: _Spec, jobs: list, session, progress) -> list[dict]:
+    """The legs of every batch, in order, here or on the session's workers."""
+    import itertools
+
+    total = len(jobs)
+    out: list = [None] * total
+    done = 0
+    if session.backend == "serial":
+        from ..sweep.run import single_blas_thread
+
+        with single_blas_thread():
+            for i, job in enumerate(jobs):
+                out[i] = _legs(ctx, spec, job)
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+        return out
+    n_tasks = max(1, min(total, _TASKS_PER_WORKER * session.workers))
+    bounds = np.linspace(0, total, n_tasks + 1).round().astype(int)
+    tasks = [
+        _Task(i, spec, tuple(jobs[lo:hi]))
+        for i, (lo, hi) in enumerate(itertools.pairwise(bounds))
+        if hi > lo
+    ]
+    for index, batch in session.compute(_task, tasks, key="rack-fatigue"):
+        lo = int(bounds[index])
+        out[lo : lo + len(batch)] = batch
+        done += len(batch)
+        if progress is not None:
+            progress(done, total)
+    return out
 
 
 def _rigid_histories(ctx, laden: bool, hoist, dist: np.ndarray):
