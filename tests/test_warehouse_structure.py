@@ -161,6 +161,8 @@ def test_rack_worst_loads_and_the_traction_constraint():
         assert sa["peak_foot_moment_nm"] == np.max(single["peak_foot_moment"])
         assert sa["peak_stress_10_pa"] == np.max(single["peak_stresses"][..., 1])
         assert sa["min_lift_margin"] == np.min(single["min_lift_margin"])
+        assert sa["min_front_wheel_load_n"] == np.min(single["min_front_wheel_load"])
+        assert sa["min_rear_wheel_load_n"] == np.min(single["min_rear_wheel_load"])
     # the rigid mast's quasi-static moment is smaller than the swaying mast's
     assert a.summary()["rigid"]["peak_foot_moment_nm"] < a.summary()["zv"]["peak_foot_moment_nm"]
 

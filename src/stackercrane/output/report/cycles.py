@@ -77,6 +77,8 @@ STRUCTURE_FIELDS = (
     ("peak_foot_stress", "peak_foot_stress", "Pa", "largest extreme-fibre stress at the foot"),
     ("min_lift_margin", "min_lift_margin", "1", "smallest wheel load over its static load"),
     ("peak_traction", "peak_traction_utilisation", "1", "largest |F| / (mu N_drive)"),
+    ("min_front_wheel_load", "min_front_wheel_load", "N", "smallest front wheel load"),
+    ("min_rear_wheel_load", "min_rear_wheel_load", "N", "smallest rear wheel load"),
 )
 
 #: per-strategy numbers of :meth:`RackCycles.summary`: (key, NetCDF name, units, long name);
@@ -106,6 +108,8 @@ SUMMARY_FIELDS = (
     ("peak_foot_shear_n", "rack_peak_foot_shear", "N", "largest shear force at the foot"),
     ("peak_foot_stress_pa", "rack_peak_foot_stress", "Pa", "largest bending stress at the foot"),
     ("min_lift_margin", "rack_min_lift_margin", "1", "smallest wheel load over its static load"),
+    ("min_front_wheel_load_n", "rack_min_front_wheel_load", "N", "smallest front wheel load"),
+    ("min_rear_wheel_load_n", "rack_min_rear_wheel_load", "N", "smallest rear wheel load"),
     ("wheel_lift_compartments", "wheel_lift_compartments", "1", "compartments lifting a wheel"),
     ("peak_traction_utilisation", "rack_peak_traction", "1", "largest |F| / (mu N_drive)"),
     ("traction_violation_compartments", "traction_violations", "1", "compartments that slip"),

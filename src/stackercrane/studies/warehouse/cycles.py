@@ -85,9 +85,11 @@ LEG_FIELDS = (
     "peak_traction",  # |F| / (μ N_drive) (inf: the driven wheels lift)
     "peak_moments",  # (..., k) |bending moment| at every height of the rack's loads, N·m
     "peak_stresses",  # (..., k) |stress| there, Pa
+    "min_front_wheel_load",  # smallest load of the front wheel block, N
+    "min_rear_wheel_load",  # smallest load of the rear wheel block, N
 )
 #: leg quantities that are the worst of a cycle's legs by their minimum (the others by maximum)
-_SMALLEST = ("min_lift_margin",)
+_SMALLEST = ("min_lift_margin", "min_front_wheel_load", "min_rear_wheel_load")
 #: leg quantities whose cycle value is the worst of its legs
 WORST_FIELDS = (
     "peak_force",
@@ -99,6 +101,8 @@ WORST_FIELDS = (
     "peak_traction",
     "peak_moments",
     "peak_stresses",
+    "min_front_wheel_load",
+    "min_rear_wheel_load",
 )
 
 
@@ -129,6 +133,8 @@ class Legs:
     peak_traction: np.ndarray
     peak_moments: np.ndarray
     peak_stresses: np.ndarray
+    min_front_wheel_load: np.ndarray
+    min_rear_wheel_load: np.ndarray
 
     def __repr__(self) -> str:
         return concise_repr(self, shape=self.time.shape)
@@ -345,6 +351,7 @@ class _Context:
         k = lr.count
         res = {f: np.zeros((dist.size, k) if f in _PER_HEIGHT else dist.size) for f in LEG_FIELDS}
         res["min_lift_margin"][:] = 1.0
+        res["min_front_wheel_load"][:], res["min_rear_wheel_load"][:] = lr.static(mc)
         if t_h > 0:
             th = np.linspace(0.0, t_h, 4001)
             ph = mc * (g + hoist.acceleration(th)) * hoist.velocity(th)
@@ -406,6 +413,8 @@ def _structure_fields(b: engine.MoveBatch, sl: slice) -> dict[str, np.ndarray]:
         "peak_traction": b.peak_traction[sl],
         "peak_moments": b.peak_moment[sl],
         "peak_stresses": b.peak_stress[sl],
+        "min_front_wheel_load": b.min_wheel_load[sl, 0],
+        "min_rear_wheel_load": b.min_wheel_load[sl, 1],
     }
 
 
@@ -441,6 +450,8 @@ def _rigid_structure(lr, mc: float, m: float, tr, hoist, tt: float) -> dict[str,
         "peak_traction": float(np.max(util)),
         "peak_moments": pm,
         "peak_stresses": ps,
+        "min_front_wheel_load": float(np.min(front)),
+        "min_rear_wheel_load": float(np.min(rear)),
     }
 
 
@@ -596,6 +607,8 @@ class RackCycles:
             put(f"peak_stress_{label}_pa", float(np.max(single["peak_stresses"][..., i])))
         margin = single["min_lift_margin"]
         put("min_lift_margin", float(np.min(margin)))
+        put("min_front_wheel_load_n", float(np.min(single["min_front_wheel_load"])))
+        put("min_rear_wheel_load_n", float(np.min(single["min_rear_wheel_load"])))
         if np.all(np.isfinite(margin)):
             out["wheel_lift_compartments"] = float(np.sum(margin <= 0.0))
         util = single["peak_traction"]
