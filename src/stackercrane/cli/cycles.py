@@ -484,7 +484,7 @@ def _structure_text(summary: dict, traction: bool) -> str:
 
 
 def _fatigue_text(fatigue) -> str:
-    """Life per strategy and height (years; 'inf' where nothing reaches the cut-off)."""
+    """Life per strategy and height (years; '-' where nothing reaches the cut-off)."""
     from ..core.signals import height_label
 
     labels = [height_label(float(h)) for h in fatigue.heights]
@@ -497,9 +497,12 @@ def _fatigue_text(fatigue) -> str:
     ]
     for s in fatigue.strategies:
         life = fatigue.life_years(s, "single")
-        cells = " ".join(f"{x:>14.3g}" if math.isfinite(x) else f"{'inf':>14}" for x in life)
+        cells = " ".join(f"{x:>14.3g}" if math.isfinite(x) else f"{'-':>14}" for x in life)
         lines.append(f"{s:<10} {fatigue.rate(s, 'single'):>8.1f} {cells}")
-    lines.append("life under single-command cycles (random storage), Palmgren-Miner, rainflow")
+    lines.append(
+        "life under single-command cycles (random storage), Palmgren-Miner, rainflow; "
+        "-: no stress range reaches the cut-off"
+    )
     return "\n".join(lines) + "\n"
 
 
