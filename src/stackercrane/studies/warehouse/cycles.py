@@ -32,6 +32,14 @@ spread over the rack and every leg quantity is interpolated along the
 distance (PCHIP) for each hoist.  The ``cascade`` strategy runs one closed
 loop per leg (:func:`.engine.closed_loop_leg`).
 
+The mast's loads per leg (:data:`LEG_FIELDS`): the largest bending moment,
+shear and stress at the foot (and at ``heights``), the smallest wheel loads
+and lift margin and the largest traction utilisation, over the move and its
+decay up to the fork-ready time (:mod:`~stackercrane.studies.warehouse.engine`);
+a cycle's are the worst of its legs, the summary's the worst over the rack.
+With ``traction`` the legs whose drive force exceeds μ × the driven wheel
+load are counted per strategy.
+
 Energy per leg (J): the mechanical work of the travel drive ∫ F v dt split
 into motoring (F v > 0) and braking (F v < 0), of the hoist the same with
 its power m_c (g + ḧ) ḣ + N ḣ ∂w/∂h; electrical energy

@@ -54,6 +54,16 @@ samples of a(t) and v(t) at any time), built from a
 with an input shaper's impulses (:meth:`Travel.shaped`) without building the
 shaped Profile.
 
+**Structural outputs** (:class:`LoadRows`, with ``mechanics(..., heights=)``,
+the mast foot always): the bending moment, shear and stress at the heights,
+the wheel loads, the lift margin and the traction utilisation of
+:func:`stackercrane.structure.loads.moving_mass_signals`, rows on y and a
+built per load position with the other outputs; their extremes over the
+move and over its free decay up to the fork-ready time, the decay sampled on
+the same step from each move's end as E^j y_end (exact at the samples).
+Against the reference the moments, shears and wheel loads agree within
+2.8e-4 of their peaks at every sample on the paper's crane and a 30 m crane.
+
 The fork error of the drive-held frame is the mast's deflection at the
 carriage height (the frame is on its target once the travel has ended):
 e(t) = φ(h)ᵀη.  The drive force is the rate of change of the total momentum,
