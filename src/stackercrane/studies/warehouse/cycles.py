@@ -62,6 +62,7 @@ __all__ = [
     "LEG_FIELDS",
     "Legs",
     "RackCycles",
+    "fastest_distances",
     "mean_cycle_time",
     "rack_cycles",
     "throughput",
@@ -103,6 +104,21 @@ def _electric(positive: np.ndarray, negative: np.ndarray, eff: float, rec: float
     return positive / eff + eff * rec * negative
 
 
+def fastest_distances(rack: Rack, samples: int) -> np.ndarray:
+    """Travel distances (m) at which ``fastest_samples`` computes the fastest strategy exactly.
+
+    ``samples`` distances evenly spread from the shortest to the longest travel
+    of the rack (I/O to a compartment or FEM point and between two of them);
+    a travel of zero length is no travel, and those legs are computed exactly.
+    """
+    xs = np.concatenate((rack.column_positions, rack.fem_targets()[:, 0]))
+    pts = np.concatenate((xs, [float(rack.io[0])]))
+    gaps = np.abs(pts[:, None] - pts[None, :]).ravel()
+    gaps = gaps[gaps > 1e-9 * max(float(np.max(gaps)), 1.0)]
+    lo, hi = float(np.min(gaps)), float(np.max(gaps))
+    return np.linspace(lo, max(hi, lo * (1.0 + 1e-6)), int(samples))
+
+
 class _Context:
     """The crane laden and empty, their mechanics and planners (built once)."""
 
@@ -118,17 +134,9 @@ class _Context:
         self.modes = modes
         self.cascade_given = cascade
         self.fastest_samples = fastest_samples
-        self.fastest_grid = None
-        if fastest_samples is not None:
-            # distances at which the fastest strategy is computed exactly, spanning every
-            # travel of the rack (I/O to a compartment and between two compartments)
-            # (a travel of zero length is no travel: those legs are computed exactly)
-            xs = np.concatenate((rack.column_positions, rack.fem_targets()[:, 0]))
-            pts = np.concatenate((xs, [float(rack.io[0])]))
-            gaps = np.abs(pts[:, None] - pts[None, :]).ravel()
-            gaps = gaps[gaps > 1e-9 * max(float(np.max(gaps)), 1.0)]
-            lo, hi = float(np.min(gaps)), float(np.max(gaps))
-            self.fastest_grid = np.linspace(lo, max(hi, lo * (1.0 + 1e-6)), fastest_samples)
+        self.fastest_grid = (
+            None if fastest_samples is None else fastest_distances(rack, fastest_samples)
+        )
         lc = crane.lifting_carriage
         self.rack = rack
         self.crane = {True: crane, False: replace(crane, lifting_carriage=replace(lc, payload=0.0))}

@@ -150,10 +150,16 @@ def reference_move(crane: Crane, travel: Profile, hoist: Profile, **options: obj
 
 
 def fastest_profile(models, distance: float, limits, tolerance: float, heights):
-    """The robust fastest move of :func:`stackercrane.control.fastest.fastest_move`."""
+    """The robust fastest move of :func:`stackercrane.control.fastest.fastest_move`.
+
+    Without its lower bound (``relaxation_bound=False``): the bound does not
+    change the profile and costs about nine tenths of the time.
+    """
     from ...control.fastest import fastest_move
 
-    return fastest_move(models, distance, limits, tolerance, heights).profile
+    return fastest_move(
+        models, distance, limits, tolerance, heights, relaxation_bound=False
+    ).profile
 
 
 def cascade_loop(position_gain: float, kp: float, ki: float):
