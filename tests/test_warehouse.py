@@ -318,7 +318,9 @@ def test_fastest_strategy_on_worker_processes():
     lv = rack.level_positions
     hs = sorted({float(lv[0]), float(lv[lv.size // 2]), float(lv[-1])})
     models = [crane.model(load_position=h) for h in hs]
-    travel = fastest_move(models, 12.0, travel_limits.as_tuple(), rack.tolerance, hs)
+    travel = fastest_move(
+        models, 12.0, travel_limits.as_tuple(), rack.tolerance, hs, relaxation_bound=False
+    )
     t_travel = travel.profile.duration
     got = res.single["fastest"]
     for i, h in enumerate(lv):
