@@ -163,6 +163,8 @@ def test_rack_worst_loads_and_the_traction_constraint():
         assert sa["min_lift_margin"] == np.min(single["min_lift_margin"])
         assert sa["min_front_wheel_load_n"] == np.min(single["min_front_wheel_load"])
         assert sa["min_rear_wheel_load_n"] == np.min(single["min_rear_wheel_load"])
+        assert sa["drive_lift_compartments"] == 0.0  # a 9 m wheelbase: no wheel lifts
+        assert sa["peak_traction_utilisation"] == np.max(ua)
     # the rigid mast's quasi-static moment is smaller than the swaying mast's
     assert a.summary()["rigid"]["peak_foot_moment_nm"] < a.summary()["zv"]["peak_foot_moment_nm"]
 

@@ -468,9 +468,9 @@ def _structure_text(summary: dict, traction: bool) -> str:
             continue
         stress = f"{r['peak_foot_stress_pa'] / 1e6:.1f}" if "peak_foot_stress_pa" in r else "-"
         margin = f"{r['min_lift_margin']:.3f}" if "min_lift_margin" in r else "-"
-        util = (
-            f"{r['peak_traction_utilisation']:.3f}" if "peak_traction_utilisation" in r else "lifts"
-        )
+        util = f"{r['peak_traction_utilisation']:.3f}" if "peak_traction_utilisation" in r else "-"
+        if r.get("drive_lift_compartments"):
+            util += "*"
         row = f"{s:<10} {r['peak_foot_moment_nm'] / 1e3:>13.1f} {stress:>16} {margin:>11} {util:>9}"
         if traction and "traction_violation_compartments" in r:
             row += f" {int(r['traction_violation_compartments']):>9d}"
@@ -478,7 +478,8 @@ def _structure_text(summary: dict, traction: bool) -> str:
     lines.append(
         "worst over the rack's single cycles: bending moment and stress at the mast foot, "
         "smallest wheel load over its static load (<= 0: a wheel lifts), largest traction "
-        "utilisation |F|/(mu N_drive)" + (", compartments that slip" if traction else "")
+        "utilisation |F|/(mu N_drive) where the driven wheels carry load (*: they lift in "
+        "some compartments)" + (", compartments that slip" if traction else "")
     )
     return "\n".join(lines) + "\n"
 

@@ -112,6 +112,7 @@ SUMMARY_FIELDS = (
     ("min_rear_wheel_load_n", "rack_min_rear_wheel_load", "N", "smallest rear wheel load"),
     ("wheel_lift_compartments", "wheel_lift_compartments", "1", "compartments lifting a wheel"),
     ("peak_traction_utilisation", "rack_peak_traction", "1", "largest |F| / (mu N_drive)"),
+    ("drive_lift_compartments", "drive_lift_compartments", "1", "compartments lifting the drive"),
     ("traction_violation_compartments", "traction_violations", "1", "compartments that slip"),
     ("traction_violation_fraction", "traction_violation_fraction", "1", "share that slips"),
 )

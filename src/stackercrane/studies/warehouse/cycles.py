@@ -628,7 +628,12 @@ class RackCycles:
         if np.all(np.isfinite(margin)):
             out["wheel_lift_compartments"] = float(np.sum(margin <= 0.0))
         util = single["peak_traction"]
-        put("peak_traction_utilisation", float(np.max(util)))
+        if not np.any(np.isnan(util)):
+            # inf: the driven wheels lift in a leg (the utilisation is undefined there)
+            lifted = np.isinf(util)
+            if not np.all(lifted):
+                out["peak_traction_utilisation"] = float(np.max(util[~lifted]))
+            out["drive_lift_compartments"] = float(np.sum(lifted))
         if self.traction and not np.any(np.isnan(util)):
             slips = util > 1.0  # inf: the driven wheels lift
             out["traction_violation_compartments"] = float(np.sum(slips))
