@@ -29,8 +29,9 @@ means.  Throughput is 3600 s/h over the mean cycle time.
 The ``fastest`` strategy's profile depends on the travel distance only; with
 ``fastest_samples`` its legs are computed exactly at that many distances
 spread over the rack and every leg quantity is interpolated along the
-distance (PCHIP) for each hoist.  The ``cascade`` strategy runs one closed
-loop per leg (:func:`.engine.closed_loop_leg`).
+distance (PCHIP) for each hoist.  The ``cascade`` strategy runs the
+closed loops of every distance of one hoist together
+(:class:`.loop_engine.CascadeBatch`).
 
 Energy per leg (J): the mechanical work of the travel drive ∫ F v dt split
 into motoring (F v > 0) and braking (F v < 0), of the hoist the same with
@@ -230,23 +231,48 @@ class _Context:
         return Legs(**out)
 
     def _cascade(self, hoist, dist: np.ndarray, laden: bool) -> Legs:
-        """The cascaded drive loop, one closed-loop move per distance (strategies notes)."""
+        """The cascaded drive loop, every distance of one hoist at once (strategies notes).
+
+        The batched closed loop of :mod:`.loop_engine`; where its closed form
+        of the feedforward does not apply (module notes there), one closed-loop
+        move per distance (:func:`.engine.closed_loop_leg`).
+        """
+        from .loop_engine import CascadeBatch
+
         plan = self.plan[laden]
         drive = self.rack.drive
-        rows = [
-            engine.closed_loop_leg(
-                self.crane[laden],
-                plan.unshaped(float(d)),
-                hoist,
-                self.cascade[laden],
-                self.rack.tolerance,
-                self.modes,
-            )
-            for d in dist
-        ]
-        col = {k: np.array([r[k] for r in rows]) for k in rows[0]} if rows else {}
-        if not rows:
+        if dist.size == 0:
             return Legs(**{k: np.zeros(0) for k in LEG_FIELDS})
+        batches = self.__dict__.setdefault("_cascade_batches", {})
+        if laden not in batches:
+            batches[laden] = CascadeBatch(self.crane[laden], self.mech[laden], self.cascade[laden])
+        batch = batches[laden]
+        if batch.applies(hoist):
+            b = batch.run(hoist, [plan.base(float(d)) for d in dist], self.rack.tolerance)
+            col = {
+                "fork_ready": b.fork_ready,
+                "motion_end": b.motion_end,
+                "peak_force": b.peak_force,
+                "rms_force": b.rms_force,
+                "peak_power": b.peak_power,
+                "travel_positive": b.travel_positive,
+                "travel_negative": b.travel_negative,
+                "hoist_positive": b.hoist_positive,
+                "hoist_negative": b.hoist_negative,
+            }
+        else:
+            rows = [
+                engine.closed_loop_leg(
+                    self.crane[laden],
+                    plan.unshaped(float(d)),
+                    hoist,
+                    self.cascade[laden],
+                    self.rack.tolerance,
+                    self.modes,
+                )
+                for d in dist
+            ]
+            col = {k: np.array([r[k] for r in rows]) for k in rows[0]}
         te = _electric(
             col["travel_positive"],
             col["travel_negative"],

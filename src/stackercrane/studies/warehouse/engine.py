@@ -177,6 +177,41 @@ def closed_loop_move(crane: Crane, travel: Profile, hoist: Profile, controller, 
     return closed_loop_hoisting(crane, travel, hoist, controller=controller, **options)
 
 
+def loop_table_positions(lo: float, hi: float) -> np.ndarray:
+    """Load positions (m) at which ``closed_loop_hoisting`` tabulates a drive loop over [lo, hi]."""
+    from ...control.varying import DEFAULT_SCHEDULING_STEP, _table_positions
+
+    return _table_positions(float(lo), float(hi), DEFAULT_SCHEDULING_STEP, np.zeros(0))
+
+
+def held_zero_modes(frame_entries: np.ndarray, omega: np.ndarray):
+    """Held modes of a free modal model (:func:`~stackercrane.control.feedforward.held_zero_modes`).
+
+    Returns the held frequencies (rad/s) and shapes in the free modal coordinates.
+    """
+    from ...control.feedforward import held_zero_modes as held
+
+    return held(frame_entries, omega)
+
+
+def reference_feedforward(modes, profile: Profile, time: np.ndarray):
+    """The feedforward of :func:`stackercrane.control.feedforward.feedforward` at ``time`` (s)."""
+    from ...control.feedforward import feedforward
+
+    return feedforward(modes, profile, time=time, heights=[modes.height])
+
+
+def decay_settling(lam: np.ndarray, coef: np.ndarray, tolerance: float, error: float) -> float:
+    """The proven last exit of an exponential sum from the band ±``tolerance``, s.
+
+    :func:`~stackercrane.response.decay.decay_settling_time` with the coefficients' error
+    bound ``error`` (unit of the sum).
+    """
+    from ...response.decay import decay_settling_time
+
+    return decay_settling_time(lam, coef, tolerance, error=error, resolution=RESOLUTION)
+
+
 # ------------------------------------------------------------------ travel inputs
 @dataclass(frozen=True, eq=False)
 class Travel:
