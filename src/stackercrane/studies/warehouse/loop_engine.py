@@ -227,7 +227,9 @@ class _Feedforward:
             if b == 0:
                 Q[:, :, 0] = w
                 continue
-            gap = np.where(np.isfinite(tb[:, b]), tb[:, b] - tb[:, b - 1], 0.0)
+            real = np.isfinite(tb[:, b])
+            gap = np.zeros(N)
+            gap[real] = tb[real, b] - tb[real, b - 1]
             Q[:, :, b] = Q[:, :, b - 1] * np.exp(lam * gap[None, :, None]) + w
         self.Q = Q
 
@@ -791,7 +793,14 @@ class CascadeBatch:
                 "velocity": Z[:, V_].T,
                 "feedforward": r[:, 2].T,
                 "end_state": z_end,
-                "decay": (mu, coef_e, rounding),
+                "decay": {
+                    "matrix": M,
+                    "state": w0,
+                    "fork_row": row_e,
+                    "exponents": mu,
+                    "coefficients": coef_e,
+                    "rounding": rounding,
+                },
             }
         return batch
 
