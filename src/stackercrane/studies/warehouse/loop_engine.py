@@ -96,9 +96,9 @@ FEEDFORWARD_CUTOFF = math.pi / engine.CLOSED_LOOP_DT
 #: the feedforward's held modes below the cutoff must be underdamped by this margin (ζ < 1 - x)
 UNDERDAMPED_MARGIN = 1e-3
 #: steps per step of the time-invariant loop while the load moves (module notes)
-HOIST_REFINE = 2
+HOIST_REFINE = 1
 #: rows of feedforward samples evaluated at once (bounds the memory)
-SAMPLE_CHUNK = 1024
+SAMPLE_CHUNK = 256
 
 
 # ------------------------------------------------------------------ the feedforward force
@@ -254,18 +254,29 @@ class _Feedforward:
         D = self.lam.shape[1]
         if nb == 0 or D == 0 or R == 0:
             return out
+        # per sample and move the last breakpoint at or before it and the time since
+        nq = acc.shape[0]
+        tq = engine.CLOSED_LOOP_DT * np.arange(nq)
+        B = np.empty((nq, N), dtype=int)
+        for i in range(N):
+            B[:, i] = np.searchsorted(self.tb[i], tq, side="right") - 1
+        Bc = np.maximum(B, 0)
+        tau = np.where(B >= 0, tq[:, None] - self.tb[np.arange(N)[None, :], Bc], 0.0)
         moves = np.arange(N)[None, :]
+        sig, om = self.lam.real, self.lam.imag
+        Qr, Qi = self.Q.real, self.Q.imag
         for lo in range(0, R, SAMPLE_CHUNK):
             sl = slice(lo, min(lo + SAMPLE_CHUNK, R))
-            jj = j[sl]
-            tt = q[sl, None] * engine.CLOSED_LOOP_DT
-            # the last breakpoint at or before each sample, per move
-            B = np.sum(tt[:, :, None] >= self.tb[None, :, :], axis=2) - 1
-            Bc = np.maximum(B, 0)
-            tau = np.where(B >= 0, tt - self.tb[moves, Bc], 0.0)
-            S = self.Q[jj[:, None], moves, Bc] * np.exp(self.lam[jj][:, None, :] * tau[:, :, None])
-            im = np.einsum("rnd,rd->rn", S.imag, self.kappa[jj])
-            out[sl] -= np.where(B >= 0, im, 0.0)
+            jj, qq = j[sl], q[sl]
+            b = Bc[qq]
+            ta = tau[qq][:, :, None]
+            # Im(Q e^{λτ}) = e^{στ} (Q_r sin ωτ + Q_i cos ωτ)
+            ph = om[jj][:, None, :] * ta
+            im = np.exp(sig[jj][:, None, :] * ta) * (
+                Qr[jj[:, None], moves, b] * np.sin(ph) + Qi[jj[:, None], moves, b] * np.cos(ph)
+            )
+            val = np.einsum("rnd,rd->rn", im, self.kappa[jj])
+            out[sl] -= np.where(B[qq] >= 0, val, 0.0)
         return out
 
     def _reads(self, t: np.ndarray, h: np.ndarray, nq: int):
@@ -381,13 +392,14 @@ def _step_maps(Acl: np.ndarray, B0: np.ndarray, B1: np.ndarray, d, sc: np.ndarra
     return E, U0, U1
 
 
-def _magnus_maps(A1, A2, B1, B2, d: float, sc: np.ndarray):
+def _magnus_maps(A1, A2, B1, B2, d: float, sc: np.ndarray, mix: np.ndarray):
     """z ← E z + U0 r0 + U1 r1 over steps of length d of the time-varying loop.
 
     The fourth-order Magnus exponential on the state augmented by the input
-    held linear across the step, w = [z, r, ṙ]: exp(d/2 (Ã₁ + Ã₂) +
+    held linear across the step, w = [z, ρ, ρ̇]: exp(d/2 (Ã₁ + Ã₂) +
     √3 d²/12 [Ã₂, Ã₁]) with Ã at the two Gauss points (A_cl and B_cl there);
-    ``sc`` the balancing scale of z.
+    B_cl = B̃ ``mix`` with a constant ``mix`` (the loop's law: ρ = mix r, two
+    signals for the three references); ``sc`` the balancing scale of z.
     """
     n, m, p = B1.shape
     q = m + 2 * p
@@ -405,7 +417,7 @@ def _magnus_maps(A1, A2, B1, B2, d: float, sc: np.ndarray):
     Ez = E[:, :m, :m] * (sc[:, None] / sc[None, :])[None]
     Er = E[:, :m, m : m + p] * sc[None, :, None]
     Ed = E[:, :m, m + p :] * sc[None, :, None] / d
-    return Ez, Er - Ed, Ed
+    return Ez, (Er - Ed) @ mix, Ed @ mix
 
 
 def _balance(A: np.ndarray) -> np.ndarray:
@@ -570,7 +582,12 @@ class CascadeBatch:
         gauss = tg[:nh, None] + d_h * (0.5 + np.array([-1.0, 1.0]) * math.sqrt(3.0) / 6.0)
         hv_q = lift.evaluate(gauss.ravel())[:3]
         A_q, B_q = _loop(mech.coefficients(hv_q[0], hv_q[1], hv_q[2]), self.gains)[:2]
-        E_h, U0_h, U1_h = _magnus_maps(A_q[0::2], A_q[1::2], B_q[0::2], B_q[1::2], d_h, sc)
+        kx, kp, _ = self.gains
+        mix = np.array([[kp, kp * kx, 1.0], [1.0, kx, 0.0]])
+        Bt = np.zeros((*B_q.shape[:2], 2))
+        Bt[:, :, 0] = B_q[:, :, 2]  # the acceleration per newton of the law's force
+        Bt[:, my + 2, 1] = 1.0  # the integrator's reference speed
+        E_h, U0_h, U1_h = _magnus_maps(A_q[0::2], A_q[1::2], Bt[0::2], Bt[1::2], d_h, sc, mix)
         E_r, U0_r, U1_r = _step_maps(A_r, B_r, B_r, d_r, sc)
         # reference signals on the grid, (n+1, 3, N)
         acc = np.zeros((n + 1, N))
