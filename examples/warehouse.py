@@ -5,14 +5,15 @@
 For the paper's crane in examples/rack_paper.toml (40 columns x 15 levels)
 and the 30 m crane of examples/crane_30m.toml in examples/rack_30m.toml
 (30 x 10): every compartment move simulated for each shaped travel strategy
-(unshaped, ZV, ZVD, EI, robust) and a rigid mast, composed into single-command
+(unshaped, ZV, ZVD, EI, robust), the cascaded drive loop (``cascade``, about
+a minute of the run) and a rigid mast, composed into single-command
 cycles (every compartment), dual-command cycles (Monte Carlo, 95 % interval)
 and the FEM 9.851 cycles.  Prints one table per crane: cycle times (s),
 cycles per hour, electrical energy per single-command cycle (kWh, and per
 1,000 cycles), the longest fork wait (s) and the single-command cycles per
 hour that sway costs against the rigid mast.  --quick uses a coarse sample of
-each rack (every eighth column, three levels) and a small Monte Carlo (for
-the tests).  Writes nothing.
+each rack (every eighth column, three levels), a small Monte Carlo and the
+shaped strategies only (for the tests).  Writes nothing.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from stackercrane import Crane
-from stackercrane.studies.warehouse import Rack, rack_cycles
+from stackercrane.studies.warehouse import SHAPED, Rack, rack_cycles
 
 HERE = Path(__file__).resolve().parent
 
@@ -45,7 +46,8 @@ def coarse(rack: Rack) -> Rack:
 
 def table(crane: Crane, rack: Rack, quick: bool) -> str:
     pairs = {"level_pairs": 3, "column_pairs": 2} if quick else {}
-    res = rack_cycles(crane, rack, **pairs)
+    strategies = SHAPED if quick else (*SHAPED, "cascade")
+    res = rack_cycles(crane, rack, strategies, **pairs)
     nl, nc = rack.shape
     lines = [
         f"{crane.name} in {rack.name}: {nc} x {nl} compartments, "

@@ -39,12 +39,18 @@ one set of step maps for every move of one hoist.
   each jerk step (about 1 N each on the paper's crane), which the reference
   samples cannot resolve either.  After the travel S_k decays freely:
   [Re S, Im S] are the feedforward's own states in the closed-form decay.
-* **Exponential steps** as in :mod:`.engine` (:func:`.engine._phi_functions`,
-  coefficients frozen at the middle of each step, first-order hold of r),
-  the step 1/:data:`~.engine.SAMPLES_PER_PERIOD` of the period of the
-  fastest closed-loop eigenvalue at rest along the hoist; the state balanced
-  (powers of two) before the series.  Each move ends exactly at its motion
-  end by one partial step.
+* **Exponential steps** (:func:`.engine._phi_functions`, first-order hold
+  of r), the step 1/:data:`~.engine.SAMPLES_PER_PERIOD` of the period of the
+  fastest closed-loop eigenvalue at rest along the hoist, the state balanced
+  (powers of two) before the series.  While the load moves, the fourth-order
+  Magnus exponential of the loop augmented by its two input signals held
+  linear across the step (A_cl and B_cl at the two Gauss points): the
+  exponential midpoint rule of :mod:`.engine`, second order, has an error
+  constant about thirty times larger in the closed loop (the frame's
+  velocity integrates the error of its acceleration; 1.9 % of the motoring
+  work at 8 steps per period, 3e-4 with Magnus); the hoist's end is a grid
+  point, and from there the map is one constant matrix.  Each move ends
+  exactly at its motion end by one partial step.
 * **Fork-ready time.**  From the motion end the loop with the carriage at
   rest is autonomous in w = [z - z_target, Re S, Im S] (block triangular:
   the feedforward's decay drives the loop), ẇ = M w, not proportional: by
@@ -95,7 +101,7 @@ __all__ = ["CascadeBatch", "HeldFeedforward", "held_feedforward"]
 FEEDFORWARD_CUTOFF = math.pi / engine.CLOSED_LOOP_DT
 #: the feedforward's held modes below the cutoff must be underdamped by this margin (ζ < 1 - x)
 UNDERDAMPED_MARGIN = 1e-3
-#: steps per step of the time-invariant loop while the load moves (module notes)
+#: steps per step of the time-invariant loop while the load moves (Magnus: 1 suffices)
 HOIST_REFINE = 1
 #: rows of feedforward samples evaluated at once (bounds the memory)
 SAMPLE_CHUNK = 256

@@ -29,14 +29,12 @@
     The cascaded drive loop of the frame (position P, speed PI:
     :class:`stackercrane.control.closedloop.CascadeLoop`, default
     :func:`default_cascade`) following the unshaped profile as its reference,
-    the frame force-driven, run by the closed-loop engine of travel while
-    hoisting (:func:`stackercrane.control.varying.closed_loop_hoisting`) one
-    move at a time; the fork error adds the frame's position error
-    (:func:`.engine.closed_loop_leg`).  It costs 7 to 15 s of CPU per move
-    on the paper's crane (the time-varying loop integrated by ``solve_ivp``
-    while the load moves), against about 1.5 ms per move of the batched
-    engine of the other strategies: several thousand times slower, so it is
-    meant for a few compartments or a coarse rack.
+    the frame force-driven, every move of one hoist at once
+    (:class:`.loop_engine.CascadeBatch`, the loop of
+    :func:`stackercrane.control.varying.closed_loop_hoisting` with its
+    feedforward; :func:`.engine.closed_loop_leg` runs that engine one move at
+    a time, 7 to 15 s of CPU per move); the fork error adds the frame's
+    position error.  About 10 ms of CPU per move on the paper's crane.
 
 ``rigid`` is the reference of a rigid mast: the unshaped profiles, no waiting.
 """
