@@ -3,9 +3,9 @@
 The batched counterpart of :func:`.engine.closed_loop_leg` for a linear,
 continuous :class:`~stackercrane.control.closedloop.CascadeLoop` (no force
 limit, no sample time: :func:`.engine.is_linear_cascade`).  The mast is that
-of :mod:`.engine` (the retained held modes of the mast without the carriage,
-moving carriage, y = [η, η̇]); the frame is force-driven, its acceleration
-from the drive-force rows of :meth:`.engine.Mechanics.coefficients`,
+of :mod:`~stackercrane.studies.warehouse.engine` (the retained held modes of
+the mast without the carriage, moving carriage, y = [η, η̇]); the frame is
+force-driven, its acceleration from the drive-force rows of :meth:`.engine.Mechanics.coefficients`,
 
     F = force_y(t)·y + force_a(t) a   ⇒   a = (F - force_y·y) / force_a,
 
@@ -45,8 +45,8 @@ one set of step maps for every move of one hoist.
   (powers of two) before the series.  While the load moves, the fourth-order
   Magnus exponential of the loop augmented by its two input signals held
   linear across the step (A_cl and B_cl at the two Gauss points): the
-  exponential midpoint rule of :mod:`.engine`, second order, has an error
-  constant about thirty times larger in the closed loop (the frame's
+  exponential midpoint rule of :mod:`~stackercrane.studies.warehouse.engine`,
+  second order, has an error constant about thirty times larger in the closed loop (the frame's
   velocity integrates the error of its acceleration; 1.9 % of the motoring
   work at 8 steps per period, 3e-4 with Magnus); the hoist's end is a grid
   point, and from there the map is one constant matrix.  Each move ends
