@@ -6,6 +6,7 @@ the matrix exponential, and step halving for the error of the steps."""
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from stackercrane.studies.warehouse.loop_engine import CascadeBatch, _Feedforwar
 from stackercrane.studies.warehouse.strategies import default_cascade
 
 TOL = 0.003  # fork tolerance, m
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _coarse_paper(payload: float | None = None) -> Crane:
@@ -27,10 +29,7 @@ def _coarse_paper(payload: float | None = None) -> Crane:
 
 
 def _crane_30m() -> Crane:
-    from pathlib import Path
-
-    toml = Path(__file__).resolve().parents[1] / "examples" / "crane_30m.toml"
-    return Crane.from_toml(toml).with_elements((2, 3))
+    return Crane.from_toml(EXAMPLES / "crane_30m.toml").with_elements((2, 3))
 
 
 def _stiffer(crane: Crane, factor: float = 1.03) -> Crane:
@@ -55,9 +54,7 @@ def test_feedforward_in_closed_form_equals_the_feedforward_of_the_full_model():
     full 48-element model at three load positions: the neglected held modes above the
     reference's Nyquist frequency (about 1 N transients each after a jerk step) bound the
     difference; measured 7.5e-6 of the peak, asserted 1e-4."""
-    crane = Crane.from_toml(
-        __import__("pathlib").Path(__file__).resolve().parents[1] / "examples/paper_crane.toml"
-    )
+    crane = Crane.from_toml(EXAMPLES / "paper_crane.toml")
     p = motion.point_to_point(30.0, v_max=3.0, a_max=1.0, j_max=2.0)
     t = np.arange(0.0, p.duration + 5.0, 0.01)
     tr = engine.Travel.from_profile(p)
@@ -87,9 +84,10 @@ def test_legs_against_the_closed_loop_engine(case, monkeypatch):
     carriage truncated in different bases (free modes with the rigid travel mode there,
     held modes with the frame here): the fork error of the decay differs by Δe, measured
     0.04 to 0.55 % of the largest deflection at the carriage during the move (asserted
-    1 %); no reference sample after the
-    proven time leaves the band widened by Δe, and the two times differ by at most one
-    sample plus Δe over the fork error's slope at the exit.  The step error of the batch
+    1 %); no reference sample after the proven time leaves the band widened by Δe, the
+    reference's time is later by at most one sample plus Δe over the fork error's slope
+    at the exit, and where it is earlier by more (a grazing exit) the batch's
+    exceedances in between are within Δe of the band.  The step error of the batch
     is estimated by halving its steps (4/3 of the change, second order); the reference's
     own quadrature of forces and powers (trapezoid at 0.01 s) is good to
     (0.01 s)² |λ|²/12 of the quantity's scale, |λ| the fastest closed-loop eigenvalue.
@@ -133,7 +131,11 @@ def test_legs_against_the_closed_loop_engine(case, monkeypatch):
     allow = engine.CLOSED_LOOP_DT + 3.0 * step_error("fork_ready") + engine.RESOLUTION
     if ready > t_end:
         allow += de / max(slope, 1e-300)
-    assert abs(ref["fork_ready"] - ready) <= allow
+    assert ref["fork_ready"] <= ready + allow
+    if ref["fork_ready"] < ready - allow:
+        # a grazing exit: the batch's exceedances after the reference's time are
+        # within the two plants' difference of the band
+        assert np.all(np.abs(e_got[t[after] > ref["fork_ready"]]) <= TOL + de)
     peak = ref["peak_force"]
     for key in ("peak_force", "rms_force"):
         bound = quad * peak + 3.0 * step_error(key)
