@@ -5,6 +5,7 @@ the matrix exponential, and step halving for the error of the steps."""
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 from pathlib import Path
 
@@ -234,3 +235,93 @@ def test_rack_cycles_cascade_reads_the_batch():
     retrieval = out_e.fork_ready + back_l.fork_ready + rack.pick_time + rack.drop_time
     want = 0.5 * (storage + retrieval)
     assert np.max(np.abs(res.single["cascade"]["time"][0] - want)) <= 1e-9 * np.max(want)
+
+
+def test_plant_stiffer_than_the_drive_model_against_a_dense_integration(monkeypatch):
+    """The feedforward from the model (``design``), the plant 3 % stiffer: the state at
+    the motion end and the fork error on the grid against solve_ivp (DOP853, rtol 1e-9)
+    of the same loop equations on the plant (the table's feedforward read on a 0.1 ms
+    grid, interpolated), within three times the batch's step error (step halving) plus 1e-7 of
+    the state's scale; the model's feedforward on the plant ends elsewhere than the
+    plant's own (the test sees the mismatch)."""
+    from scipy.integrate import solve_ivp
+
+    from stackercrane.studies.warehouse.loop_engine import _loop
+
+    model = _coarse_paper()
+    plant = _stiffer(model)
+    travel, hoist = _move(4.0, 1.0, 3.0)
+    loop = default_cascade(model)
+    mech = engine.mechanics(plant, 3)
+
+    def run(design):
+        return CascadeBatch(plant, mech, loop, design=design).run(hoist, [travel], TOL, keep=True)
+
+    got, smp = run(model)
+    own = run(None)[1]
+    monkeypatch.setattr(engine, "SAMPLES_PER_PERIOD", 2 * engine.SAMPLES_PER_PERIOD)
+    fine = run(model)[1]
+    monkeypatch.undo()
+    batch = CascadeBatch(plant, mech, loop, design=model)
+    tr = engine.Travel.from_profile(travel)
+    ff = _Feedforward(batch._table(hoist), [tr], True)
+    tq = engine.CLOSED_LOOP_DT * np.arange(int(got.motion_end[0] / engine.CLOSED_LOOP_DT) + 3)
+    acc_q = tr.evaluate(tq)[2][:, None]
+    lift = engine._lift(hoist)
+
+    t_end = float(got.motion_end[0])
+    # the table's samples (exact), read as the loop table reads them at each evaluation
+    nq = acc_q.shape[0]
+    J = ff.hs.size
+    jj, qq = np.repeat(np.arange(J), nq), np.tile(np.arange(nq), J)
+    V = ff._samples(jj, qq, acc_q)[:, 0].reshape(J, nq)
+
+    def feedforward(t: float, h: float) -> float:
+        x = t / engine.CLOSED_LOOP_DT
+        q = min(int(np.floor(x + 1e-9)), nq - 2)
+        w = x - q
+        i, s = (int(v[0]) if k == 0 else float(v[0]) for k, v in enumerate(ff.where(np.array([h]))))
+        f = (1.0 - w) * V[i, q] + w * V[i, q + 1]
+        if s:
+            f += s * ((1.0 - w) * V[i + 1, q] + w * V[i + 1, q + 1] - f)
+        return f
+
+    def rhs(t, z):
+        hv = lift.evaluate(np.array([t]))[:3]
+        A, B = _loop(mech.coefficients(hv[0], hv[1], hv[2]), batch.gains)[:2]
+        ev = tr.evaluate(np.array([t]))
+        return A[0] @ z + B[0] @ np.array([ev[1, 0], ev[0, 0], feedforward(t, hv[0, 0])])
+
+    m = smp["end_state"].shape[1]
+    # piecewise between the samples (the read has kinks there)
+    knots = np.unique(np.concatenate((tq[tq < t_end], [t_end])))
+    z = np.zeros(m)
+    pieces = []
+    for a, b in itertools.pairwise(knots):
+        sol = solve_ivp(rhs, (a, b), z, method="DOP853", rtol=1e-9, atol=1e-12, dense_output=True)
+        z = sol.y[:, -1]
+        pieces.append(sol)
+
+    ends = np.array([p.y[:, -1] for p in pieces])  # the state at every knot
+    z_ref = ends[-1]
+    scale = np.max(np.abs(ends), axis=0)
+
+    def dense(t: np.ndarray) -> np.ndarray:
+        k = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(pieces) - 1)
+        return np.array([pieces[int(kk)].sol(tt) for kk, tt in zip(k, t, strict=True)]).T
+
+    err_step = 4.0 / 3.0 * np.abs(smp["end_state"][0] - fine["end_state"][0])
+    assert np.all(np.abs(smp["end_state"][0] - z_ref) <= 3.0 * err_step + 1e-7 * scale)
+    tg = smp["time"]
+    inside = tg <= t_end
+    K = engine.DEFAULT_MODES
+    co = mech.coefficients(*lift.evaluate(tg[inside])[:3])
+    zs = dense(tg[inside])
+    fork_ref = np.einsum("nm,mn->n", co["fork_y"], zs[: 2 * K]) + zs[2 * K] - 4.0
+    diff = np.abs(smp["fork_error"][0][inside] - fork_ref)
+    fine_fork = np.interp(tg[inside], fine["time"], fine["fork_error"][0])
+    bound = 3.0 * 4.0 / 3.0 * np.max(np.abs(smp["fork_error"][0][inside] - fine_fork))
+    assert np.max(diff) <= bound + 1e-7 * np.max(np.abs(fork_ref))
+    assert np.max(np.abs(own["end_state"][0] - smp["end_state"][0])) > 10.0 * (
+        np.max(3.0 * err_step + 1e-7 * scale)
+    )

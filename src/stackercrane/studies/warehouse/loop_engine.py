@@ -468,15 +468,20 @@ class CascadeBatch:
     Parameters
     ----------
     crane : Crane
-        The crane (its carriage mass m_lc + m_p is the moving mass); its
-        full constant-load models give the feedforward force.
+        The crane (its carriage mass m_lc + m_p is the moving mass).
     mech : Mechanics
-        Its modal data (:func:`.engine.mechanics`).
+        Its modal data (:func:`.engine.mechanics`): the plant.
     controller : CascadeLoop
         A continuous CascadeLoop without force limit (:func:`.engine.is_linear_cascade`).
+    design : Crane, optional
+        The model whose full constant-load models give the feedforward force
+        (default ``crane``, as ``closed_loop_hoisting``): another crane for a
+        plant that differs from the model the drive was set up on.
     """
 
-    def __init__(self, crane: Crane, mech: Mechanics, controller: object) -> None:
+    def __init__(
+        self, crane: Crane, mech: Mechanics, controller: object, design: Crane | None = None
+    ) -> None:
         if not engine.is_linear_cascade(controller):
             raise ParameterError(
                 "controller",
@@ -484,6 +489,7 @@ class CascadeBatch:
                 controller,
             )
         self.crane = crane
+        self.design = crane if design is None else design
         self.mech = mech
         self.gains = (
             float(controller.position_gain),
@@ -502,7 +508,7 @@ class CascadeBatch:
         for h in engine.loop_table_positions(lo, hi):
             key = float(h)
             if key not in self._points:
-                self._points[key] = held_feedforward(self.crane, key)
+                self._points[key] = held_feedforward(self.design, key)
             out.append(self._points[key])
         return out
 
