@@ -1444,10 +1444,12 @@ def closed_loop_leg(
     the fork may extend once both profiles have ended and |e| <= ``tolerance``
     (m) from then on, read on the samples every :data:`CLOSED_LOOP_DT`
     seconds (the time returned is one sample after the last exceedance;
-    the span after the motion is doubled until the last sample is within
-    the band).  Drive work ∫ F v dt and the hoist's m_c (g + ḧ) ḣ plus its
-    work against the horizontal coupling are integrated (trapezoid) up to
-    the fork-ready time, as are the peak and RMS force.
+    the span after the motion is doubled until the fork error has stayed
+    within half the band over the span's last half: a sampled criterion,
+    where :mod:`.loop_engine` proves the last exit).  Drive work ∫ F v dt
+    and the hoist's m_c (g + ḧ) ḣ plus its work against the horizontal
+    coupling are integrated (trapezoid) up to the fork-ready time, as are
+    the peak and RMS force.
 
     Returns
     -------
@@ -1476,7 +1478,12 @@ def closed_loop_leg(
         t = res.time
         e = res.position - target + res.carriage_inclination
         over = np.flatnonzero((t >= res.motion_end - 1e-12) & (np.abs(e) > tolerance))
-        if over.size == 0 or over[-1] < t.size - 1:
+        # the window is long enough when the fork error has been in the band for its last
+        # half and stays within half the band there (a sampled criterion, not a proof: the
+        # batched loop of loop_engine proves the last exit from the closed-form decay)
+        tail = t >= t[-1] - 0.5 * after
+        settled = float(np.max(np.abs(e[tail]), initial=0.0)) <= 0.5 * tolerance
+        if settled and (over.size == 0 or t[over[-1]] < t[-1] - 0.5 * after):
             break
         if after >= CLOSED_LOOP_MAX_AFTER:
             raise ParameterError(
