@@ -1,6 +1,6 @@
 """Throughput and energy per cycle of two cranes in their racks, and what sway costs.
 
-    python examples/warehouse.py [--quick]
+    python examples/warehouse.py [--quick] [--fastest]
 
 For the paper's crane in examples/rack_paper.toml (40 columns x 15 levels)
 and the 30 m crane of examples/crane_30m.toml in examples/rack_30m.toml
@@ -13,7 +13,9 @@ cycles per hour, electrical energy per single-command cycle (kWh, and per
 1,000 cycles), the longest fork wait (s) and the single-command cycles per
 hour that sway costs against the rigid mast.  --quick uses a coarse sample of
 each rack (every eighth column, three levels), a small Monte Carlo and the
-shaped strategies only (for the tests).  Writes nothing.
+shaped strategies only (for the tests).  --fastest adds the robust fastest
+move (one linear program per travel distance, laden and empty, on two worker
+processes: several minutes per crane).  Writes nothing.
 """
 
 from __future__ import annotations
@@ -44,10 +46,14 @@ def coarse(rack: Rack) -> Rack:
     )
 
 
-def table(crane: Crane, rack: Rack, quick: bool) -> str:
+def table(crane: Crane, rack: Rack, quick: bool, fastest: bool = False) -> str:
     pairs = {"level_pairs": 3, "column_pairs": 2} if quick else {}
     strategies = SHAPED if quick else (*SHAPED, "cascade")
-    res = rack_cycles(crane, rack, strategies, **pairs)
+    backend = {}
+    if fastest:
+        strategies = (*strategies, "fastest")
+        backend = {"backend": "processes", "workers": 2}
+    res = rack_cycles(crane, rack, strategies, **pairs, **backend)
     nl, nc = rack.shape
     lines = [
         f"{crane.name} in {rack.name}: {nc} x {nl} compartments, "
@@ -71,11 +77,12 @@ def table(crane: Crane, rack: Rack, quick: bool) -> str:
 
 def main(argv: list[str]) -> int:
     quick = "--quick" in argv
+    fastest = "--fastest" in argv
     out = []
     for crane_file, rack_file in CASES:
         crane = Crane.from_toml(HERE / crane_file)
         rack = Rack.from_toml(HERE / rack_file, crane)
-        out.append(table(crane, coarse(rack) if quick else rack, quick))
+        out.append(table(crane, coarse(rack) if quick else rack, quick, fastest))
     print("\n\n".join(out))
     return 0
 
