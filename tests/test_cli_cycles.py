@@ -334,3 +334,11 @@ def test_report_with_a_bad_rack_exits_2(tmp_path, capsys):
     cap = capsys.readouterr()
     assert cap.err.count("\n") == 1 and "shelf" in cap.err
     assert not (tmp_path / "r").exists()
+
+
+def test_report_backend_options_need_a_rack(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["report", "--processes", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--rack" in err and "Traceback" not in err
+    assert not out.exists()

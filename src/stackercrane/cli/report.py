@@ -8,8 +8,10 @@ import sys
 from ..core.files import FIGURE_FORMATS as FORMATS
 from ._common import (
     CliError,
+    add_backend_arguments,
     add_crane_arguments,
     add_limit_arguments,
+    backend_from_args,
     check_out_folder,
     crane_from_args,
     limits_from_args,
@@ -51,6 +53,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "cycle time and fork waiting, throughput and energy by strategy (minutes for a "
         "large rack)",
     )
+    add_backend_arguments(
+        p, processes_help="with --rack: compute the cycles on N local worker processes"
+    )
     add_limit_arguments(p, "dof", "file_size")
     return p
 
@@ -85,6 +90,16 @@ def run(args: argparse.Namespace) -> int:
         from ._common import check_input_file
 
         rack = Rack.from_toml(check_input_file("--rack", args.rack, limits), crane, limits=limits)
+    where = backend_from_args(args)
+    if rack is not None and where["backend"] != "serial":
+        from ..core.threads import blas_threads
+        from ..studies.warehouse import rack_cycles
+
+        sys.stderr.write("the crane in its rack: computing the cycles on the study backend\n")
+        with blas_threads(1):
+            rack = rack_cycles(crane, rack, **where)  # the report takes the cycles computed
+    elif rack is None and where["backend"] != "serial":
+        raise CliError("--processes, --workers and --scheduler need --rack")
     report = generate_report(crane, args.out, formats=formats, progress=_progress, rack=rack)
     count = sum(1 for p in report.files if p.is_file())
     write_out(f"wrote {count} files to {report.out_dir}; open {report.index}\n")
