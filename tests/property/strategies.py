@@ -57,3 +57,20 @@ def cranes(draw, max_sections: int = 4, max_elements: int = 12, rotary: bool | N
         ),
         rotary_inertia=draw(st.booleans()) if rotary is None else rotary,
     )
+
+
+@st.composite
+def rack_cranes(draw, min_f1: float = 0.2, max_f3: float = 40.0):
+    """A small random crane for moves between compartments: a load range of 2 m or more,
+    three held modes of the mast without the carriage, f1 >= ``min_f1`` and f3 <=
+    ``max_f3`` (Hz: moves a few periods long, a bounded time grid)."""
+    from hypothesis import assume
+
+    crane = draw(cranes(max_sections=3, max_elements=4))
+    lo, hi = crane.lifting_carriage.position_range
+    assume(hi - lo >= 2.0)
+    model = crane.model(load_position=0.5 * (lo + hi))
+    assume(model.dof >= 5)
+    md = model.modes(3, base="held")
+    assume(float(md.frequencies_hz[0]) >= min_f1 and float(md.frequencies_hz[-1]) <= max_f3)
+    return crane

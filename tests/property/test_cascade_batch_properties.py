@@ -25,21 +25,15 @@ from stackercrane.studies.warehouse import engine
 from stackercrane.studies.warehouse.loop_engine import CascadeBatch
 from stackercrane.studies.warehouse.strategies import default_cascade
 
-from .strategies import cranes
+from .strategies import rack_cranes
 
 TOL = 0.003
 
 
 @st.composite
 def crane_and_move(draw):
-    crane = draw(cranes(max_sections=3, max_elements=4))
+    crane = draw(rack_cranes(min_f1=0.3, max_f3=30.0))
     lo, hi = crane.lifting_carriage.position_range
-    assume(hi - lo >= 2.0)
-    model = crane.model(load_position=0.5 * (lo + hi))
-    assume(model.dof >= 5)  # three held modes of the mast without the carriage
-    md = model.modes(3, base="held")
-    f1, f3 = float(md.frequencies_hz[0]), float(md.frequencies_hz[-1])
-    assume(f1 >= 0.3 and f3 <= 30.0)  # moves a few periods long, a bounded grid
     h1 = draw(st.floats(lo + 2.0, min(hi, lo + 12.0)))
     distance = draw(st.floats(2.0, 20.0))
     return crane, lo, h1, distance

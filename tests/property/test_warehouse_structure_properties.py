@@ -13,7 +13,7 @@ the static wheel loads summing to the weight.
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from stackercrane import motion
@@ -22,19 +22,13 @@ from stackercrane.studies.warehouse import Rack, engine
 from stackercrane.studies.warehouse.rack import AxisLimits
 from stackercrane.studies.warehouse.strategies import Planner
 
-from .strategies import cranes
+from .strategies import rack_cranes
 
 
 @st.composite
 def crane_and_move(draw):
-    crane = draw(cranes(max_sections=3, max_elements=4))
+    crane = draw(rack_cranes())
     lo, hi = crane.lifting_carriage.position_range
-    assume(hi - lo >= 2.0)
-    model = crane.model(load_position=0.5 * (lo + hi))
-    assume(model.dof >= 5)  # three held modes of the mast without the carriage
-    md = model.modes(3, base="held")
-    f1, f3 = float(md.frequencies_hz[0]), float(md.frequencies_hz[-1])
-    assume(f1 >= 0.2 and f3 <= 40.0)
     h1 = draw(st.floats(lo + 0.3 * (hi - lo), hi))
     distance = draw(st.floats(2.0, 30.0))
     strategy = draw(st.sampled_from(["unshaped", "zv", "robust"]))
