@@ -307,3 +307,55 @@ class Session:
             if cluster is not None:
                 cluster.close()
             self._own_client = None
+
+    def map_in_order(
+        self,
+        items: Sequence[Any],
+        here: Callable[[Any], Any],
+        make_task: Callable[[int, tuple], Any],
+        func: Callable[[Any], list],
+        *,
+        key: str = "batch",
+        tasks_per_worker: int = 3,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> list[Any]:
+        """The result of every item, in order: here one by one, or in runs on the workers.
+
+        Serially ``here(item)`` is computed for each item in this process
+        (with one BLAS thread, as the workers); otherwise the items are cut
+        into about ``tasks_per_worker`` runs per worker, ``make_task(index,
+        run)`` makes the picklable task of a run and ``func(task)`` (in a
+        worker) returns the list of its items' results.  ``progress(done,
+        total)`` is called after each item (serially) or run.
+        """
+        import itertools
+
+        import numpy as np
+
+        from .run import single_blas_thread
+
+        total = len(items)
+        out: list[Any] = [None] * total
+        done = 0
+        if self.backend == "serial":
+            with single_blas_thread():
+                for i, item in enumerate(items):
+                    out[i] = here(item)
+                    done += 1
+                    if progress is not None:
+                        progress(done, total)
+            return out
+        n_tasks = max(1, min(total, tasks_per_worker * self.workers))
+        bounds = np.linspace(0, total, n_tasks + 1).round().astype(int)
+        tasks = [
+            make_task(i, tuple(items[lo:hi]))
+            for i, (lo, hi) in enumerate(itertools.pairwise(bounds))
+            if hi > lo
+        ]
+        for index, results in self.compute(func, tasks, key=key):
+            lo = int(bounds[index])
+            out[lo : lo + len(results)] = results
+            done += len(results)
+            if progress is not None:
+                progress(done, total)
+        return out

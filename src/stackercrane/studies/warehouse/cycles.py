@@ -49,7 +49,6 @@ W⁺/η - η ρ |W⁻| with the drive's efficiency η and recovered fraction ρ.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
@@ -733,25 +732,11 @@ def _run_jobs(
     progress: Callable[[int, int], None] | None,
 ) -> list[dict[str, Legs]]:
     """The legs of every job, in order, computed here or on the session's workers."""
-    total = len(jobs)
-    out: list[dict[str, Legs] | None] = [None] * total
-    done = 0
-    if session.backend == "serial":
-        from ..sweep.run import single_blas_thread
-
-        with single_blas_thread():
-            for i, j in enumerate(jobs):
-                out[i] = ctx.legs(strategies, j.h0, j.h1, j.distances, j.laden)
-                done += 1
-                if progress is not None:
-                    progress(done, total)
-        return out  # type: ignore[return-value]
-    n_tasks = max(1, min(total, _TASKS_PER_WORKER * session.workers))
-    bounds = np.linspace(0, total, n_tasks + 1).round().astype(int)
     known = {laden: ctx.plan[laden].fastest_known() for laden in (True, False)}
-    tasks = [
-        _LegTask(
-            i,
+
+    def make_task(index: int, run: tuple) -> _LegTask:
+        return _LegTask(
+            index,
             ctx.crane[True],
             ctx.rack,
             ctx.modes,
@@ -759,20 +744,20 @@ def _run_jobs(
             ctx.fastest_samples,
             known,
             strategies,
-            tuple(jobs[lo:hi]),
+            run,
             ctx.heights_given,
             ctx.wheels,
         )
-        for i, (lo, hi) in enumerate(itertools.pairwise(bounds))
-        if hi > lo
-    ]
-    for index, batch in session.compute(_leg_task, tasks, key="rack-legs"):
-        lo = int(bounds[index])
-        out[lo : lo + len(batch)] = batch
-        done += len(batch)
-        if progress is not None:
-            progress(done, total)
-    return out  # type: ignore[return-value]
+
+    return session.map_in_order(
+        jobs,
+        lambda j: ctx.legs(strategies, j.h0, j.h1, j.distances, j.laden),
+        make_task,
+        _leg_task,
+        key="rack-legs",
+        tasks_per_worker=_TASKS_PER_WORKER,
+        progress=progress,
+    )
 
 
 def rack_cycles(

@@ -525,35 +525,15 @@ _TASKS_PER_WORKER = 3
 
 def _run_jobs(ctx: _Context, spec: _Spec, jobs: list, session, progress) -> list[dict]:
     """The legs of every batch, in order, here or on the session's workers."""
-    import itertools
-
-    total = len(jobs)
-    out: list = [None] * total
-    done = 0
-    if session.backend == "serial":
-        from ..sweep.run import single_blas_thread
-
-        with single_blas_thread():
-            for i, job in enumerate(jobs):
-                out[i] = _legs(ctx, spec, job)
-                done += 1
-                if progress is not None:
-                    progress(done, total)
-        return out
-    n_tasks = max(1, min(total, _TASKS_PER_WORKER * session.workers))
-    bounds = np.linspace(0, total, n_tasks + 1).round().astype(int)
-    tasks = [
-        _Task(i, spec, tuple(jobs[lo:hi]))
-        for i, (lo, hi) in enumerate(itertools.pairwise(bounds))
-        if hi > lo
-    ]
-    for index, batch in session.compute(_task, tasks, key="rack-fatigue"):
-        lo = int(bounds[index])
-        out[lo : lo + len(batch)] = batch
-        done += len(batch)
-        if progress is not None:
-            progress(done, total)
-    return out
+    return session.map_in_order(
+        jobs,
+        lambda job: _legs(ctx, spec, job),
+        lambda index, run: _Task(index, spec, run),
+        _task,
+        key="rack-fatigue",
+        tasks_per_worker=_TASKS_PER_WORKER,
+        progress=progress,
+    )
 
 
 def _rigid_histories(ctx, laden: bool, hoist, dist: np.ndarray):
