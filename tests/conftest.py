@@ -27,6 +27,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from stackercrane import Crane  # noqa: E402
 
 
+def pytest_addoption(parser: pytest.Parser, pluginmanager: pytest.PytestPluginManager) -> None:
+    """Without pytest-xdist, accept its options of the configuration (pyproject.toml).
+
+    The suite then runs in one process, as it does with ``-n 0``.
+    """
+    if not pluginmanager.hasplugin("xdist"):
+        group = parser.getgroup("xdist", "pytest-xdist is not installed: one process")
+        group.addoption("--numprocesses", default=None, help="ignored without pytest-xdist")
+        group.addoption("--dist", default="no", help="ignored without pytest-xdist")
+
+
 @pytest.fixture
 def paper_crane() -> Crane:
     """The paper's crane with the documented defaults."""
