@@ -10,8 +10,10 @@ import pytest
 from hypothesis import settings
 
 # The models of the test suite are small (N_d of tens to hundreds): a BLAS
-# thread pool only adds contention, five times slower on a loaded machine.
-# Set before NumPy is first imported; an explicit setting is kept.
+# thread pool only adds contention, five times slower on a loaded machine; with
+# a pytest-xdist worker per core, two BLAS threads per worker made a numerical
+# part of the suite 15-20 % slower than one. Set before NumPy is first imported
+# (the workers inherit it); an explicit setting is kept.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 

@@ -157,6 +157,7 @@ def report_dir(tmp_path_factory, crane):
         sweep_points=6,
         frequency_points=60,
         time_step=0.02,
+        dpi=40,  # the tests read the CSV data and the file types, not the raster's detail
     )
     return out, report, calls
 
@@ -409,7 +410,8 @@ def test_bad_arguments(crane, tmp_path):
 def test_rerun_replaces_files_whole_and_a_failure_leaves_no_partial_file(
     crane, report_dir, tmp_path, monkeypatch
 ):
-    options = {"sweep_points": 3, "frequency_points": 30, "time_step": 0.05}
+    # coarse steps and rasters: the claim is about replacing files, not their detail
+    options = {"sweep_points": 3, "frequency_points": 30, "time_step": 0.05, "dpi": 40}
     shutil.copytree(report_dir[0], tmp_path, dirs_exist_ok=True)  # an earlier report
     stale = tmp_path / "modes.csv"
     stale.write_text("garbage\n", encoding="utf-8")
