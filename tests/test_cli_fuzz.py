@@ -124,6 +124,8 @@ FLAGS = {
 }
 SWITCHES = {"--json", "--adaptive"}
 
+#: options whose value is a path the output may echo
+_PATH_OPTIONS = {"--out", "--config", "--rack"}
 #: a number that is not finite, printed in text output (a word of its own)
 _NON_FINITE = re.compile(r"(?<![A-Za-z_])[-+]?(inf|nan|infinity)(?![A-Za-z_])", re.IGNORECASE)
 
@@ -194,9 +196,14 @@ def run_case(argv: list[str], capsys) -> int:
                 if "--json" in full:
                     _strict_json(out)
                 else:
-                    assert not _NON_FINITE.search(out), (full, out)
+                    # the paths the user gave are echoed ("wrote nan/bode.csv"): not results
+                    text = out
+                    for i, arg in enumerate(full[:-1]):
+                        if arg in _PATH_OPTIONS and full[i + 1]:
+                            text = text.replace(full[i + 1], "<path>")
+                    assert not _NON_FINITE.search(text), (full, out)
                 for path in Path(work).rglob("*.csv"):
-                    if path.name not in ("bad.csv", "ok.csv"):
+                    if path.is_file() and path.name not in ("bad.csv", "ok.csv"):
                         _check_csv_finite(path)
             assert not list(Path(work).rglob(".*tmp-sc*")), "temporary file left behind"
         finally:
@@ -233,6 +240,8 @@ CORPUS = [
     ["bode", "--elements", "1,2,3", "--heights", ",".join(["10"] * 100000)],
     ["bode", "--elements", "1,2,3", "--out", ""],
     ["bode", "--elements", "1,2,3", "--out", "ok.csv"],
+    ["bode", "--elements", "1,2,3", "--points", "20", "--out", "nan"],
+    ["bode", "--elements", "1,2,3", "--points", "20", "--out", "csv:ok.csv"],
     ["bode", "--elements", "1,2,3", "--points", "20", "--out", "o"],
     ["simulate", "--elements", "1,2,3", "--duration", "1e12"],
     ["simulate", "--elements", "1,2,3", "--dt", "1e-9"],
