@@ -80,6 +80,22 @@ def specification(quick: bool) -> str:
     return text
 
 
+def with_start(text: str, spec, x) -> str:
+    """The specification ``text`` with the design variables starting at ``x``."""
+    import re
+
+    for v, value in zip(spec.variables, x, strict=True):
+        inline = re.compile(rf'^("{re.escape(v.name)}" = {{[^}}]*?)(, start = [^,}}]+)? }}', re.M)
+        if inline.search(text):
+            text = inline.sub(rf"\g<1>, start = {value:.6g} }}", text)
+        else:  # a table of its own: [optimise.variables.<name>]
+            head = f"[optimise.variables.{v.name}]\n"
+            body = text.split(head, 1)[1].split("\n\n", 1)[0]
+            new = "\n".join(ln for ln in body.splitlines() if not ln.startswith("start ="))
+            text = text.replace(head + body, f"{head}{new}\nstart = {value:.6g}")
+    return text
+
+
 def main(argv: list[str]) -> int:
     quick = "--quick" in argv
     args = [a for a in argv if a != "--quick"]
@@ -111,10 +127,12 @@ def main(argv: list[str]) -> int:
         'objective = { quantity = "mast_mass" }',
         'objectives = [{ quantity = "mast_mass" }, '
         '{ quantity = "throughput", sense = "maximise" }]\n'
-        f"population = {4 if quick else 16}\nmax_iterations = {1 if quick else 8}\nseed = 1",
+        f"population = {4 if quick else 24}\nmax_iterations = {1 if quick else 12}\nseed = 1",
     )
     first, rest = front_text.split('[[optimise.constraints]]\nquantity = "throughput"', 1)
     front_text = first + rest.split("\n\n", 1)[1]  # without the throughput constraint
+    # the lightest mast found above is one design of the first generation
+    front_text = with_start(front_text, spec, result.x)
     front = optimise(parse_optimise(front_text, HERE), **backend)
     assert front.front is not None
     write_netcdf(front.front, out / "front.nc")

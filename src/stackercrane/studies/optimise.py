@@ -55,8 +55,10 @@ multiplies the base crane's value of every path: scaling the area, second
 moment and section modulus of a thin-walled section together is scaling its
 wall thickness (A, I and W are all proportional to it).  ``scale = "log"``
 searches ln x instead of x (bounds > 0); ``start`` sets the starting point
-of SLSQP (default: the base crane's value, or 1 for a factor, if within the
-bounds, else the middle).  Integer numbers (element counts) cannot be design
+of SLSQP and is one design of the first generation of differential
+evolution and of NSGA-II (the others random from ``seed``)
+(default: the base crane's value, or 1 for a factor, if within the bounds,
+else the middle).  Integer numbers (element counts) cannot be design
 variables.
 
 Objectives and constraints
@@ -1063,9 +1065,14 @@ def _nsga2(spec: OptimiseSpec, batches: _Batches) -> tuple[np.ndarray, bool, str
                 out["G"] = -np.array([v[1] for v in vals])
 
     problem = _Problem(n_var=d, n_obj=len(spec.objectives), n_ieq_constr=m, xl=0.0, xu=1.0)
+    # the first generation: the starting design and uniform random designs (seeded), so
+    # that a known good design (e.g. a single-objective optimum) is part of the search
+    rng = np.random.default_rng(spec.seed)
+    u0 = np.clip([v.to_unit(np.array(v.start)) for v in spec.variables], 0.0, 1.0)
+    first = np.vstack((np.asarray(u0, dtype=np.float64), rng.random((spec.population - 1, d))))
     res = minimize(
         problem,
-        NSGA2(pop_size=spec.population),
+        NSGA2(pop_size=spec.population, sampling=first),
         ("n_gen", spec.max_iterations),
         seed=spec.seed,
         verbose=False,
