@@ -181,7 +181,11 @@ detail_category = 71e6
         "fatigue_damage_per_year[fatigue_height=1]",
         "fatigue_damage_per_year[fatigue_height=2]",
     ]
-    save_figure(plot_morris(screening.dataset, shown), out / "morris.png")
+    titles = {
+        shown[1]: "fatigue damage per year at the foot",
+        shown[2]: "fatigue damage per year at 10 m",
+    }
+    save_figure(plot_morris(screening.dataset, shown, titles), out / "morris.png")
     ds = screening.dataset
     print(f"Morris screening ({screening.spec.evaluations} cranes), mu* per input range:")
     for o in shown[:2]:

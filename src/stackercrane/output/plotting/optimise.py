@@ -147,8 +147,13 @@ def plot_sobol(ds: xr.Dataset) -> Figure:
     return fig
 
 
-def plot_morris(ds: xr.Dataset, outputs: list[str] | None = None) -> Figure:
+def plot_morris(
+    ds: xr.Dataset, outputs: list[str] | None = None, titles: dict[str, str] | None = None
+) -> Figure:
     """Morris screening: mu* against sigma for every input, one panel per output.
+
+    Inputs whose points lie within 4 % of the axes' spans of each other share
+    one label (e.g. the inputs that do not matter, at the origin).
 
     Parameters
     ----------
@@ -156,6 +161,8 @@ def plot_morris(ds: xr.Dataset, outputs: list[str] | None = None) -> Figure:
         The dataset of a Morris analysis.
     outputs : list of str, optional
         The outputs to show (default every output with an index).
+    titles : dict, optional
+        A panel title per output name (default the output's name).
     """
     if "mu_star" not in ds:
         raise ParameterError("dataset", "must hold Morris indices (method = morris)")
@@ -177,16 +184,47 @@ def plot_morris(ds: xr.Dataset, outputs: list[str] | None = None) -> Figure:
         ax = axes[i // cols, i % cols]
         mu, sd = ds["mu_star"].values[i], ds["sigma"].values[i]
         ax.errorbar(mu, sd, xerr=ds["mu_star_conf"].values[i], fmt="o", ms=4, capsize=2)
-        for p, xm, ys in zip(params, mu, sd, strict=True):
-            if np.isfinite(xm) and np.isfinite(ys):
-                ax.annotate(
-                    p, (xm, ys), fontsize="x-small", xytext=(3, 3), textcoords="offset points"
-                )
+        groups = _label_groups(params, mu, sd)
+        span_y = float(np.ptp([g[0][1] for g in groups])) if groups else 0.0
+        placed: list[tuple[float, float]] = []
+        for (xm, ys), names in sorted(groups, key=lambda g: -g[0][1]):
+            # a label just below another one's point goes under its own point
+            crowded = any(abs(ys - py) <= 0.06 * span_y and xm < px for px, py in placed)
+            ax.annotate(
+                "\n".join(names),
+                (xm, ys),
+                fontsize="x-small",
+                xytext=(3, -9 if crowded else 3),
+                textcoords="offset points",
+            )
+            placed.append((xm, ys))
         unit = str(ds["output_units"].values[i])
         ax.set_xlabel(f"mu* [{unit}]" if unit != "1" else "mu*", fontsize="small")
         ax.set_ylabel("sigma", fontsize="small")
-        ax.set_title(name, fontsize="small")
+        ax.set_title((titles or {}).get(name, name), fontsize="small")
         ax.grid(True, alpha=0.3)
     for j in range(len(outputs), rows * cols):
         axes[j // cols, j % cols].set_visible(False)
     return fig
+
+
+def _label_groups(
+    names: list[str], x: np.ndarray, y: np.ndarray, near: float = 0.04
+) -> list[tuple[tuple[float, float], list[str]]]:
+    """Finite points grouped where they lie within ``near`` of the spans of x and y."""
+    ok = np.isfinite(x) & np.isfinite(y)
+    if not ok.any():
+        return []
+    sx = float(np.ptp(x[ok])) or 1.0
+    sy = float(np.ptp(y[ok])) or 1.0
+    groups: list[tuple[tuple[float, float], list[str]]] = []
+    for name, xi, yi in zip(names, x, y, strict=True):
+        if not (np.isfinite(xi) and np.isfinite(yi)):
+            continue
+        for (gx, gy), members in groups:
+            if abs(xi - gx) <= near * sx and abs(yi - gy) <= near * sy:
+                members.append(name)
+                break
+        else:
+            groups.append(((float(xi), float(yi)), [name]))
+    return groups
