@@ -74,3 +74,23 @@ def rack_cranes(draw, min_f1: float = 0.2, max_f3: float = 40.0):
     md = model.modes(3, base="held")
     assume(float(md.frequencies_hz[0]) >= min_f1 and float(md.frequencies_hz[-1]) <= max_f3)
     return crane
+
+
+def one_compartment_rack(crane, distance: float, level: float):
+    """A rack of one compartment ``distance`` m along the aisle at load position ``level``
+    (m), the I/O point at the aisle's start and the bottom of the load range, fitted to
+    ``crane``; travel limits 3.0 m/s, 1.5 m/s², 3.0 m/s³, hoist 1.0 m/s, 1.0 m/s², 2.0 m/s³."""
+    import numpy as np
+
+    from stackercrane.studies.warehouse import Rack
+    from stackercrane.studies.warehouse.rack import AxisLimits
+
+    rack = Rack(
+        np.array([distance]),
+        np.array([level]),
+        io_points=[[0.0, crane.lifting_carriage.position_range[0]]],
+        travel=AxisLimits(3.0, 1.5, 3.0),
+        hoist=AxisLimits(1.0, 1.0, 2.0),
+    )
+    rack.for_crane(crane)
+    return rack

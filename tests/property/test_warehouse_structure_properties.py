@@ -18,11 +18,10 @@ from hypothesis import strategies as st
 
 from stackercrane import motion
 from stackercrane.structure.wheel_loads import WheelLoads
-from stackercrane.studies.warehouse import Rack, engine
-from stackercrane.studies.warehouse.rack import AxisLimits
+from stackercrane.studies.warehouse import engine
 from stackercrane.studies.warehouse.strategies import Planner
 
-from .strategies import rack_cranes
+from .strategies import one_compartment_rack, rack_cranes
 
 
 @st.composite
@@ -47,14 +46,7 @@ def crane_and_move(draw):
 def test_random_crane_loads_against_the_reference(case):
     crane, h1, distance, strategy, wheels = case
     lo = crane.lifting_carriage.position_range[0]
-    rack = Rack(
-        np.array([distance]),
-        np.array([h1]),
-        io_points=[[0.0, lo]],
-        travel=AxisLimits(3.0, 1.5, 3.0),
-        hoist=AxisLimits(1.0, 1.0, 2.0),
-    )
-    rack.for_crane(crane)
+    rack = one_compartment_rack(crane, distance, h1)
     plan = Planner(crane, rack)
     hoist = motion.point_to_point(h1 - lo, v_max=1.0, a_max=1.0, j_max=2.0, start=lo)
     z = 0.5 * crane.height

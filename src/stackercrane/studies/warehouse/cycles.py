@@ -70,6 +70,7 @@ __all__ = [
     "LEG_FIELDS",
     "Legs",
     "RackCycles",
+    "dual_draws",
     "fastest_distances",
     "mean_cycle_time",
     "rack_cycles",
@@ -724,6 +725,37 @@ def _leg_task(task: _LegTask) -> list[dict[str, Legs]]:
 _TASKS_PER_WORKER = 3
 
 
+def dual_draws(
+    rack: Rack, level_pairs: int, column_pairs: int, seed: int
+) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
+    """The two-stage Monte Carlo sample of dual-command cycles (module notes).
+
+    ``level_pairs`` pairs of levels (a, b) drawn uniformly, ``column_pairs``
+    pairs of columns within each, A ≠ B (a column drawn again where it would
+    be the same compartment); the same seed gives the same draws.
+
+    Returns
+    -------
+    list of (int, int, ndarray, ndarray)
+        Per level pair: the level indices a, b and the column indices of A
+        and of B, shape (column_pairs,).
+    """
+    rng = np.random.default_rng(seed)
+    nl, nx = rack.level_positions.size, rack.column_positions.size
+    draws = []
+    for _ in range(level_pairs):
+        la, lb = (int(v) for v in rng.integers(0, nl, size=2))
+        ca = rng.integers(0, nx, size=column_pairs)
+        cb = rng.integers(0, nx, size=column_pairs)
+        if la == lb and nx > 1:  # A ≠ B: redraw the same compartment
+            same = ca == cb
+            while np.any(same):
+                cb[same] = rng.integers(0, nx, size=int(np.sum(same)))
+                same = ca == cb
+        draws.append((la, lb, ca, cb))
+    return draws
+
+
 def _run_jobs(
     ctx: _Context,
     strategies: tuple[str, ...],
@@ -866,7 +898,6 @@ def rack_cycles(
     x0, h0 = (float(v) for v in rack.io)
     xs, hs = rack.column_positions, rack.level_positions
     dist = np.abs(xs - x0)
-    nl = hs.size
     # every batch of legs (one hoist, many travels), in the order of the serial computation
     jobs: list[_LegJob] = [
         _LegJob(*((h0, float(h)) if direction == "out" else (float(h), h0)), dist, laden)
@@ -874,21 +905,9 @@ def rack_cycles(
         for laden in (True, False)
         for h in hs
     ]
-    draws = []
-    if "dual" in cyc:
-        rng = np.random.default_rng(seed)
-        nx = xs.size
-        for _ in range(lp):
-            la, lb = (int(v) for v in rng.integers(0, nl, size=2))
-            ca = rng.integers(0, nx, size=cp)
-            cb = rng.integers(0, nx, size=cp)
-            if la == lb and nx > 1:  # A ≠ B: redraw the same compartment
-                same = ca == cb
-                while np.any(same):
-                    cb[same] = rng.integers(0, nx, size=int(np.sum(same)))
-                    same = ca == cb
-            draws.append((la, lb, ca, cb))
-            jobs.append(_LegJob(float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False))
+    draws = dual_draws(rack, lp, cp, seed) if "dual" in cyc else []
+    for la, lb, ca, cb in draws:
+        jobs.append(_LegJob(float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False))
     if "fem" in cyc:
         (p1x, p1h), (p2x, p2h) = rack.fem_targets()
         jobs += [

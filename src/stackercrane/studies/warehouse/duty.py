@@ -58,7 +58,7 @@ import numpy as np
 from ...core.reprs import concise_repr
 from ...core.validation import ParameterError, ParameterTypeError, check_integer, check_positive
 from . import engine
-from .cycles import _Context
+from .cycles import _Context, dual_draws
 from .strategies import SHAPED, check_strategies
 
 if TYPE_CHECKING:
@@ -347,21 +347,9 @@ def rack_fatigue(
         for laden in (True, False)
         for h in hs
     ]
-    draws = []
-    if "dual" in cyc:
-        # the draws of rack_cycles (the same generator calls in the same order)
-        rng = np.random.default_rng(seed)
-        for _ in range(lp):
-            la, lb = (int(v) for v in rng.integers(0, nl, size=2))
-            ca = rng.integers(0, nc, size=cp)
-            cb = rng.integers(0, nc, size=cp)
-            if la == lb and nc > 1:
-                same = ca == cb
-                while np.any(same):
-                    cb[same] = rng.integers(0, nc, size=int(np.sum(same)))
-                    same = ca == cb
-            draws.append((la, lb, ca, cb))
-            jobs.append((float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False))
+    draws = dual_draws(rack, lp, cp, seed) if "dual" in cyc else []  # those of rack_cycles
+    for la, lb, ca, cb in draws:
+        jobs.append((float(hs[la]), float(hs[lb]), np.abs(xs[ca] - xs[cb]), False))
     spec = _Spec(crane, rack, n_modes, tuple(np.atleast_1d(heights)), plant, sim, rigid, thr)
     with session:
         results = _run_jobs(ctx, spec, jobs, session, progress)
